@@ -1,0 +1,43 @@
+/*
+ * orient/config.h - compile-time switches of the Orient core.
+ *
+ * ORIENT_DOUBLE: define to 1 to build the core in double precision (default: single precision, float).
+ * Every threshold used by the core is derived from ORIENT_EPSILON, the machine epsilon of orient_real,
+ * never a magic number in the code.
+ */
+#ifndef ORIENT_CONFIG_H
+#define ORIENT_CONFIG_H
+
+#ifndef ORIENT_DOUBLE
+#define ORIENT_DOUBLE 0
+#endif
+
+#if ORIENT_DOUBLE
+typedef double orient_real;
+#define ORIENT_EPSILON 2.220446049250313e-16
+#define OR_R(x) (x)
+#define orient_sqrt sqrt
+#define orient_sin sin
+#define orient_cos cos
+#define orient_atan2 atan2
+#define orient_asin asin
+#define orient_acos acos
+#define orient_fabs fabs
+#define orient_exp exp
+#else
+typedef float orient_real;
+#define ORIENT_EPSILON 1.1920929e-07f
+#define OR_R(x) (x##f)
+#define orient_sqrt sqrtf
+#define orient_sin sinf
+#define orient_cos cosf
+#define orient_atan2 atan2f
+#define orient_asin asinf
+#define orient_acos acosf
+#define orient_fabs fabsf
+#define orient_exp expf
+#endif
+
+#define ORIENT_PI OR_R(3.14159265358979323846)
+
+#endif /* ORIENT_CONFIG_H */
