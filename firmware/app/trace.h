@@ -5,6 +5,24 @@
  * An empty field or "nan" means "not measured at this sample". A malformed file (missing required column, wrong
  * column count, text in a number, non-increasing t, infinite value) is an error naming the file, the line and the
  * problem: orient_trace_next returns -1 and orient_trace_error() gives the one-line message.
+ *
+ * Decisions the conventions leave open (documented here, tested in tests/c/test_trace.c):
+ *  - A file with a header row and no samples is valid: zero samples. A file with no header row (empty, or only
+ *    '#' lines) is an error.
+ *  - '#' lines are metadata only before the header; "# rate_hz: X" must hold a positive number (text after the
+ *    number is a comment), "# frame: F" must be ENU. Other keys are kept by nobody and ignored.
+ *  - A UTF-8 byte-order mark at the start and CRLF line ends are accepted; header names may be quoted and
+ *    surrounded by blanks. Duplicate or empty column names, more than ORIENT_TRACE_MAX_COLUMNS columns, and a
+ *    partial optional group (mx without my, say) are errors.
+ *  - A sensor group (gx,gy,gz), (ax,ay,az), (mx,my,mz), (qw..qz) is all present or all empty at a row; a partial
+ *    group is an error. t must be present and finite at every row and strictly increase.
+ *  - Values: strtod syntax in the C locale, blanks around a field allowed. +-Inf, values out of range (e.g.
+ *    1e999, or beyond float range in the single-precision build) and any trailing text are errors. A truth
+ *    quaternion whose norm is off 1 by more than ORIENT_TRACE_TRUTH_NORM_TOL is an error (it is not a rotation).
+ *    moving is 0 or 1 (empty = unknown, -1).
+ *  - A blank line is allowed only at the end of the file; one followed by more data is an error.
+ *  - A line longer than ORIENT_TRACE_MAX_LINE bytes, or containing a NUL byte, is an error.
+ * After an error every further orient_trace_next returns -1 with the same message.
  */
 #ifndef ORIENT_TRACE_H
 #define ORIENT_TRACE_H
@@ -23,11 +41,13 @@ typedef struct {
     bool has_acc;        /* false where the accelerometer fields are empty/nan */
     bool has_mag;
     bool has_truth;
-    int moving;          /* 1/0 from the moving column, -1 when the trace has none */
+    int moving;          /* 1/0 from the moving column, -1 when the trace has none (or the field is empty) */
 } orient_trace_sample;
 
 #define ORIENT_TRACE_MAX_COLUMNS 64
 #define ORIENT_TRACE_ERROR_LEN 512
+#define ORIENT_TRACE_MAX_LINE 4096      /* bytes per line, without the line end */
+#define ORIENT_TRACE_TRUTH_NORM_TOL 1e-2 /* |norm(q) - 1| allowed for a truth quaternion */
 
 typedef struct {
     FILE *fp;
@@ -41,12 +61,18 @@ typedef struct {
     double last_t;
     long nsamples;
     char error[ORIENT_TRACE_ERROR_LEN];
-    char *buf;                            /* line buffer (malloc'd by the hosted reader) */
+    char *buf;                            /* read buffer (malloc'd by the hosted reader) */
     size_t bufcap;
+    size_t buflen, bufpos;                /* valid bytes in buf, start of the next unread line */
+    bool eof;                             /* fp has reached its end; buf holds the rest */
+    bool failed;                          /* an error happened; error[] says what */
+    long blank_line;                      /* first blank data line not yet followed by data, 0 if none */
 } orient_trace;
 
 /* Open a trace ("-" = stdin) and parse metadata and header. Returns 0, or -1 with orient_trace_error set. */
 int orient_trace_open(orient_trace *tr, const char *path);
+/* The same on a stream the caller owns (not closed by orient_trace_close); name is used in messages. */
+int orient_trace_open_stream(orient_trace *tr, FILE *fp, const char *name);
 /* Next sample: 1 = got one, 0 = end of file, -1 = error (orient_trace_error says what and where). */
 int orient_trace_next(orient_trace *tr, orient_trace_sample *s);
 const char *orient_trace_error(const orient_trace *tr);

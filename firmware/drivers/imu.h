@@ -20,7 +20,43 @@ typedef struct {
     orient_vec3 acc; /* m/s^2, sensor frame */
     orient_vec3 mag; /* uT, sensor frame; valid only where has_mag */
     bool has_mag;
+    /* Added by the driver engineer (extensions; the fields above keep their meaning): */
+    bool has_temp;       /* temp_c valid */
+    orient_real temp_c;  /* die temperature, degC */
+    bool has_time;       /* time_us valid: the part's own sample timestamp (ICM-42688 FIFO) */
+    uint64_t time_us;    /* sensor clock, us, unwrapped from the part's 16-bit counter */
 } orient_imu_sample;
+
+/* Raw counts as the part delivered them, before conversion to SI (orient_imu_convert). gyr/acc/mag are
+ * in the sensor (accelerometer/gyroscope) frame: a magnetometer with other axes is remapped, not scaled. */
+typedef struct {
+    int16_t gyr[3], acc[3], mag[3];
+    int16_t temp;
+    bool has_mag, has_temp, has_time;
+    uint64_t time_us;
+} orient_imu_raw;
+
+/* Magnetometer behind or beside the IMU. AUTO: the part's own (AK8963 in an MPU-9250), else the first
+ * external one that answers: LIS3MDL at 0x1C/0x1E, then QMC5883L at 0x0D. */
+typedef enum {
+    ORIENT_MAG_AUTO = 0,
+    ORIENT_MAG_NONE,
+    ORIENT_MAG_AK8963,
+    ORIENT_MAG_LIS3MDL,
+    ORIENT_MAG_QMC5883L
+} orient_mag_part;
+
+/* Health counters, cumulative since orient_imu_open. */
+typedef struct {
+    uint32_t samples;        /* samples returned */
+    uint32_t overflows;      /* FIFO overflows seen (data lost) */
+    uint32_t bus_errors;     /* failed transfers, retried ones included */
+    uint32_t resets;         /* times the part was found reset (power-on defaults) and configured again */
+    uint32_t dropped;        /* words/packets discarded: unpaired, invalid, cut by a failed transfer */
+    uint32_t mag_samples;    /* magnetometer samples returned */
+    uint32_t mag_overflows;  /* magnetometer readings discarded for sensor overflow (AK8963 HOFL, QMC OVL) */
+    uint32_t mag_overruns;   /* magnetometer readings missed (DOR / ZYXOR) */
+} orient_imu_stats;
 
 typedef struct {
     orient_real odr_hz;         /* requested output data rate; the driver picks the nearest supported */
@@ -29,6 +65,10 @@ typedef struct {
     orient_real lpf_hz;         /* requested low-pass bandwidth (0: the part's default for the rate) */
     bool use_fifo;              /* drain the FIFO in bursts instead of reading the data registers */
     bool use_mag;               /* enable the magnetometer (built-in or external) */
+    /* Extensions (zero = default): */
+    orient_mag_part mag_part;   /* which magnetometer (AUTO: see orient_mag_part) */
+    uint8_t mag_addr;           /* its 7-bit address (0: the part's default / probe list) */
+    uint16_t max_burst;         /* largest single read, bytes (0: 252); at least one FIFO record */
 } orient_imu_config;
 
 /* Parts; orient_imu_part_from_name accepts "mpu6050", "mpu6500", "mpu9250", "lsm6dso", "icm42688". */
@@ -55,5 +95,25 @@ int orient_imu_read(orient_imu *imu, orient_imu_sample *out, size_t max, size_t 
 /* Actual output data rate (Hz) the part was configured to. */
 orient_real orient_imu_rate(const orient_imu *imu);
 void orient_imu_close(orient_imu *imu);
+
+/* ---- Extensions (driver engineer) ---- */
+/* Raw counts (oldest first), as orient_imu_read but unconverted. Same errors. */
+int orient_imu_read_raw(orient_imu *imu, orient_imu_raw *out, size_t max, size_t *n);
+/* Raw counts -> SI (rad/s, m/s^2, uT, degC) with the scales the part was configured to. */
+orient_imu_sample orient_imu_convert(const orient_imu *imu, const orient_imu_raw *raw);
+/* Actual configuration after open: ranges, low-pass bandwidth (Hz), magnetometer and its rate. */
+orient_real orient_imu_gyro_range_dps(const orient_imu *imu);
+orient_real orient_imu_accel_range_g(const orient_imu *imu);
+orient_real orient_imu_lpf_hz(const orient_imu *imu);
+orient_mag_part orient_imu_mag_part(const orient_imu *imu);
+orient_real orient_imu_mag_rate(const orient_imu *imu);
+const char *orient_mag_part_name(orient_mag_part part);
+const orient_imu_stats *orient_imu_get_stats(const orient_imu *imu);
+/* Wait (bounded) for a rising edge of the data-ready line, polling read_line (1 high, 0 low, <0 error)
+ * every poll_us through the bus delay. ORIENT_ETIMEOUT when no edge comes within timeout_us, e.g. a
+ * line stuck high or low (*level_out, if not NULL, tells which level it was stuck at). For boards
+ * without edge events (microcontrollers, the simulator); the Linux port uses kernel edge events. */
+int orient_imu_wait_drdy(orient_imu *imu, int (*read_line)(void *ctx), void *ctx, uint32_t poll_us,
+                         uint32_t timeout_us, int *level_out);
 
 #endif

@@ -53,8 +53,8 @@ def errors(q_est: np.ndarray, q_truth: np.ndarray) -> Errors:
     ez = e[..., 3]
     with np.errstate(divide="ignore", invalid="ignore"):
         total = 2.0 * np.arccos(np.clip(ew, 0.0, 1.0))
-        heading = 2.0 * np.arctan(np.abs(ez) / ew)  # ew == 0 gives pi/2 * 2 = pi, as atan(inf) = pi/2
-        heading = np.where(ew == 0.0, np.pi, heading)
+        # atan2 keeps ew == 0 well defined: a pure half-turn tilt (ez == 0) has no heading error.
+        heading = 2.0 * np.arctan2(np.abs(ez), ew)
         inclination = 2.0 * np.arccos(np.clip(np.sqrt(e[..., 0] ** 2 + ez**2), 0.0, 1.0))
     return Errors(total, heading, inclination)
 

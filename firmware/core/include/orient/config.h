@@ -15,6 +15,7 @@
 #if ORIENT_DOUBLE
 typedef double orient_real;
 #define ORIENT_EPSILON 2.220446049250313e-16
+#define ORIENT_SQRT_EPSILON 1.4901161193847656e-08 /* sqrt(ORIENT_EPSILON) */
 #define OR_R(x) (x)
 #define orient_sqrt sqrt
 #define orient_sin sin
@@ -24,9 +25,11 @@ typedef double orient_real;
 #define orient_acos acos
 #define orient_fabs fabs
 #define orient_exp exp
+#define orient_fmod fmod
 #else
 typedef float orient_real;
 #define ORIENT_EPSILON 1.1920929e-07f
+#define ORIENT_SQRT_EPSILON 3.4526698e-04f /* sqrt(ORIENT_EPSILON) */
 #define OR_R(x) (x##f)
 #define orient_sqrt sqrtf
 #define orient_sin sinf
@@ -36,6 +39,7 @@ typedef float orient_real;
 #define orient_acos acosf
 #define orient_fabs fabsf
 #define orient_exp expf
+#define orient_fmod fmodf
 #endif
 
 #define ORIENT_PI OR_R(3.14159265358979323846)

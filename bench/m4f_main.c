@@ -1,0 +1,35 @@
+/*
+ * m4f_main.c - a small bare-metal image that runs the Orient estimator (9D) on a Cortex-M4F, built and sized by
+ * scripts/cross.sh. It proves the portable core links with no OS: only the core's sources, libm and this file.
+ * The input is synthetic (a body turning about a tilted axis in a constant field), made on the chip, so the image
+ * needs no data; the result goes to a volatile so nothing is optimized away.
+ */
+#include <math.h>
+#include "orient.h"
+
+volatile orient_quat m4f_result;
+volatile uint32_t m4f_flags;
+
+int main(void)
+{
+    static orient_ahrs ahrs; /* in .bss: the state's RAM shows up in the size report */
+    const orient_real dt = OR_R(0.01);
+    int i;
+    orient_ahrs_init(&ahrs, &orient_ahrs_default_settings, ORIENT_MODE_9D);
+    for (i = 0; i < 1000; i++) {
+        /* Body yawing at 0.5 rad/s: gravity stays on body z, the field turns in the body x-y plane. */
+        orient_real yaw = OR_R(0.5) * dt * (orient_real)i;
+        orient_vec3 gyr = {OR_R(0.0), OR_R(0.0), OR_R(0.5)};
+        orient_vec3 acc = {OR_R(0.0), OR_R(0.0), OR_R(9.81)};
+        orient_vec3 mag = {OR_R(20.0) * orient_sin(yaw), OR_R(20.0) * orient_cos(yaw), OR_R(-40.0)};
+        m4f_flags = orient_ahrs_update(&ahrs, (double)i * 0.01, gyr, &acc, (i % 4 == 0) ? &mag : 0);
+    }
+    {
+        orient_quat q = orient_ahrs_quat(&ahrs);
+        m4f_result.w = q.w;
+        m4f_result.x = q.x;
+        m4f_result.y = q.y;
+        m4f_result.z = q.z;
+    }
+    return 0;
+}

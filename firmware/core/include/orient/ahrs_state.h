@@ -1,0 +1,111 @@
+/*
+ * orient/ahrs_state.h - settings and state of the Orient attitude estimator (see orient/ahrs.h for the API).
+ *
+ * The estimator keeps three rotations whose product is the output (the structure of VQF, Laidig & Seel 2023,
+ * "VQF: Highly accurate IMU orientation estimation with bias estimation and magnetic disturbance rejection",
+ * Information Fusion 91, doi:10.1016/j.inffus.2022.10.014, in a leaner formulation):
+ *   q = h (x) a (x) g
+ *   g: body -> an almost-inertial frame I, pure strapdown integration of the bias-corrected gyroscope;
+ *   a: I -> 6D earth frame, the inclination correction (rotation about horizontal axes only);
+ *   h: 6D earth -> 9D earth (ENU, magnetic north), the heading correction (rotation about +z only).
+ * The accelerometer is low-pass filtered in frame I (first-order, time constant tau_acc), where gravity is
+ * constant and non-gravity accelerations average out (velocity stays bounded); a is then set so that the
+ * filtered vector points up. The gyro bias is learned at rest (filtered gyro) and in motion (from the
+ * corrections the accelerometer and magnetometer keep having to apply).
+ * Everything is plain data of fixed size; no pointers, so a state can be copied.
+ */
+#ifndef ORIENT_AHRS_STATE_H
+#define ORIENT_AHRS_STATE_H
+
+#include <stdbool.h>
+#include <stdint.h>
+#include "orient/types.h"
+
+typedef enum {
+    ORIENT_INTEGRATOR_EULER = 0,     /* first order: q + q (x) (0, w dt)/2, renormalized (for comparison) */
+    ORIENT_INTEGRATOR_EXP = 1,       /* exponential map, exact for a constant rate over the interval */
+    ORIENT_INTEGRATOR_EXP_CONING = 2 /* exp map of dtheta + dtheta_prev x dtheta / 12 (interval-average rates) */
+} orient_integrator;
+
+typedef struct {
+    orient_integrator integrator;
+    double max_gap;            /* s; a longer time step is flagged ORIENT_AHRS_GAP and not integrated */
+    orient_real tau_acc;       /* s; low-pass time constant of the accelerometer in the inertial frame */
+    orient_real tau_mag;       /* s; time constant of the heading correction */
+    orient_real acc_reject;    /* m/s^2; | |acc| - g | above this: sample not used for inclination */
+    orient_real gravity;       /* m/s^2 */
+    /* bias estimation */
+    orient_real bias_clip;     /* rad/s; bias estimate and its per-update disagreement are clipped to this */
+    orient_real tau_bias_rest; /* s; time constant of the bias filter while at rest */
+    orient_real tau_bias_motion; /* s; time constant of the in-motion bias loop (from inclination corrections) */
+    orient_real bias_motion_max_acc; /* m/s^2; in-motion bias loop only while the low-passed | |acc| - g | is below */
+    orient_real tau_bias_mag;  /* s; time constant of the vertical bias loop (from heading corrections); 0 = off */
+    /* rest detection */
+    orient_real rest_tau;      /* s; low-pass of gyro and acc for rest detection */
+    orient_real rest_th_gyr;   /* rad/s; deviation of the gyro from its low-pass below this counts as still */
+    orient_real rest_th_acc;   /* m/s^2; same for the accelerometer */
+    orient_real rest_min_t;    /* s; still for this long = rest */
+    /* magnetic disturbance rejection */
+    orient_real mag_norm_th;   /* relative deviation of |m| from the reference that counts as disturbed */
+    orient_real mag_dip_th;    /* deviation of sin(dip) from the reference that counts as disturbed */
+    orient_real mag_min_undisturbed_t; /* s; undisturbed this long before the reference is adapted again */
+    orient_real mag_max_reject_t;      /* s; after rejecting this long, the magnetometer is used with a low gain */
+    orient_real mag_reject_factor;     /* gain divisor once mag_max_reject_t has passed */
+    orient_real mag_new_t;     /* s; a new, stable field seen this long while moving is accepted */
+    orient_real mag_new_first_t;       /* s; same for the first field after start */
+    orient_real mag_new_min_gyr;       /* rad/s; minimal rotation rate for counting mag_new_t */
+    orient_real tau_mag_ref;   /* s; adaptation time constant of the reference norm/dip */
+    orient_real mag_period;    /* s; magnetometer samples closer than this to the last one used are skipped */
+    /* online hard-iron estimation (a magnetized part that turns with the sensor); tau_hi 0 = off */
+    orient_real tau_hi;        /* s; memory of the estimate (forgetting time constant) */
+    orient_real hi_pair_t;     /* s; spacing of the sample pairs that are compared */
+    orient_real hi_min_info;   /* minimum excitation (smallest eigenvalue bound of the normal matrix) */
+    orient_real hi_max;        /* uT; larger estimates are not applied (not a hard iron) */
+    orient_real hi_min;        /* uT; smaller estimates are not applied (below what the model resolves) */
+    /* noise figures for the uncertainty output (may come from a datasheet) */
+    orient_real gyr_noise;     /* rad/s/sqrt(Hz) */
+    orient_real acc_dir_noise; /* rad, std of the filtered gravity direction */
+    orient_real mag_dir_noise; /* rad, std of one magnetometer heading */
+} orient_ahrs_settings;
+
+typedef struct {
+    orient_ahrs_settings s;
+    int mode;                  /* orient_mode */
+    uint32_t flags;
+    double t_last;
+    bool have_t;
+    bool initialized;
+    /* the three rotations (see the top of this file) */
+    orient_quat g, a, h;
+    orient_vec3 prev_dtheta;   /* previous rotation increment (coning correction) */
+    /* accelerometer in frame I, low-pass filtered */
+    orient_vec3 acc_lp1, acc_lp; /* first and second stage */
+    orient_real acc_dev_lp;    /* low-passed | |acc| - g | */
+    orient_real acc_n;         /* number of samples filtered so far (1/n gain for a fast start), capped */
+    /* rest detection */
+    orient_vec3 rest_gyr_lp, rest_acc_lp;
+    orient_real rest_t;
+    bool rest_init, rest;
+    /* bias */
+    orient_vec3 bias;
+    orient_real bias_var;      /* rad^2/s^2, variance of each bias component (uncertainty output) */
+    /* magnetometer */
+    orient_real mag_n;         /* samples used for the heading (1/n gain at start), capped */
+    orient_real mag_ref_norm, mag_ref_dip;
+    orient_real mag_cand_norm, mag_cand_dip, mag_cand_t;
+    orient_real mag_undisturbed_t, mag_reject_t;
+    bool mag_dist, mag_have_ref, mag_warm_done;
+    double mag_t_last;         /* time of the last magnetometer sample */
+    /* hard iron: normal equations of p2 - p1 = (R2 - R1) b over pairs of samples in frame I */
+    orient_vec3 hi;            /* the estimate applied (uT), subtracted from the magnetometer */
+    orient_real hi_A[6];       /* symmetric 3x3: xx, xy, xz, yy, yz, zz */
+    orient_vec3 hi_y;
+    orient_vec3 hi_ref_p;      /* reference sample: field in frame I and the rotation g at that time */
+    orient_quat hi_ref_g;
+    double hi_ref_t;
+    bool hi_have_ref;
+    /* uncertainty (variances, rad^2) */
+    orient_real var_incl, var_head;
+} orient_ahrs;
+
+#endif

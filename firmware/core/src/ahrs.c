@@ -1,0 +1,593 @@
+/*
+ * ahrs.c - the Orient attitude estimator: exponential-map strapdown integration and 6D/9D fusion.
+ *
+ * Structure (see orient/ahrs_state.h): q = h (x) a (x) g. The ideas are VQF's (Laidig & Seel 2023,
+ * doi:10.1016/j.inffus.2022.10.014): accelerometer low-pass filtered in an almost-inertial frame, rest
+ * detection for bias estimation, magnetic disturbance detection on field norm and dip. The formulation is
+ * leaner: first-order filters (gain dt / (tau + dt), exact for any dt, so jitter and changed rates need no
+ * recomputed coefficients), a per-axis bias loop driven by the corrections instead of a 3x3 Kalman filter,
+ * and a heading correction kept as a quaternion so that no trigonometry is needed per sample.
+ */
+#include <math.h>
+#include <stddef.h>
+
+#include "orient/ahrs.h"
+#include "orient/quat.h"
+#include "orient/vec3.h"
+
+/*
+ * Defaults: one set for all sensors, rates and trials. Time constants were tuned on the BROAD benchmark
+ * (bench/bench_broad.py) with all twelve trials together; the noise figures are those of typical MEMS
+ * consumer IMUs (gyro noise density ~0.01 deg/s/sqrt(Hz), e.g. BMI160 datasheet table 1: 0.007).
+ */
+const orient_ahrs_settings orient_ahrs_default_settings = {
+    .integrator = ORIENT_INTEGRATOR_EXP,
+    .max_gap = 0.1,
+    .tau_acc = OR_R(2.25),
+    .tau_mag = OR_R(25.0),
+    .acc_reject = OR_R(100.0), /* effectively off: averaging in frame I needs the accelerations to cancel */
+    .gravity = OR_R(9.81),
+    .bias_clip = OR_R(0.06), /* 3.4 deg/s */
+    .tau_bias_rest = OR_R(3.0),
+    .tau_bias_motion = OR_R(100.0),
+    .bias_motion_max_acc = OR_R(0.3),
+    .tau_bias_mag = OR_R(0.0),
+    .rest_tau = OR_R(0.1),
+    .rest_th_gyr = OR_R(0.08),
+    .rest_th_acc = OR_R(0.8),
+    .rest_min_t = OR_R(0.5),
+    .mag_norm_th = OR_R(0.15),
+    .mag_dip_th = OR_R(0.17), /* in sin(dip): ~10 deg */
+    .mag_min_undisturbed_t = OR_R(0.5),
+    .mag_max_reject_t = OR_R(60.0),
+    .mag_reject_factor = OR_R(2.0),
+    .mag_new_t = OR_R(20.0),
+    .mag_new_first_t = OR_R(5.0),
+    .mag_new_min_gyr = OR_R(0.35), /* 20 deg/s */
+    .tau_mag_ref = OR_R(20.0),
+    .mag_period = OR_R(0.02), /* use the magnetometer at 50 Hz at most */
+    .tau_hi = OR_R(200.0),
+    .hi_pair_t = OR_R(0.05),
+    .hi_min_info = OR_R(1.0),
+    .hi_max = OR_R(100.0),
+    .hi_min = OR_R(12.0),
+    .gyr_noise = OR_R(0.00017), /* 0.01 deg/s/sqrt(Hz) */
+    .acc_dir_noise = OR_R(0.005),
+    .mag_dir_noise = OR_R(0.02),
+};
+
+static orient_real gain(orient_real dt, orient_real tau)
+{
+    return tau > OR_R(0.0) ? dt / (tau + dt) : OR_R(1.0);
+}
+
+static orient_real clampr(orient_real x, orient_real lim)
+{
+    return x > lim ? lim : (x < -lim ? -lim : x);
+}
+
+static bool finite3(const orient_vec3 *v)
+{
+    return isfinite(v->x) && isfinite(v->y) && isfinite(v->z);
+}
+
+static void reset_orientation(orient_ahrs *e)
+{
+    e->g = orient_quat_identity();
+    e->a = orient_quat_identity();
+    e->h = orient_quat_identity();
+    e->prev_dtheta = orient_vec3_make(0, 0, 0);
+    e->acc_lp = orient_vec3_make(0, 0, 0);
+    e->acc_lp1 = orient_vec3_make(0, 0, 0);
+    e->acc_dev_lp = 0;
+    e->acc_n = 0;
+    e->mag_n = 0;
+    e->mag_warm_done = false;
+    e->initialized = false;
+    e->var_incl = OR_R(1.0);
+    e->var_head = OR_R(4.0);
+}
+
+void orient_ahrs_init(orient_ahrs *ahrs, const orient_ahrs_settings *settings, orient_mode mode)
+{
+    orient_ahrs *e = ahrs;
+    e->s = settings ? *settings : orient_ahrs_default_settings;
+    e->mode = (int)mode;
+    e->flags = 0;
+    e->t_last = 0.0;
+    e->have_t = false;
+    reset_orientation(e);
+    e->rest_gyr_lp = orient_vec3_make(0, 0, 0);
+    e->rest_acc_lp = orient_vec3_make(0, 0, 0);
+    e->rest_t = 0;
+    e->rest_init = false;
+    e->rest = false;
+    e->bias = orient_vec3_make(0, 0, 0);
+    e->bias_var = e->s.bias_clip * e->s.bias_clip;
+    e->mag_ref_norm = 0;
+    e->mag_ref_dip = 0;
+    e->mag_cand_norm = -1;
+    e->mag_cand_dip = 0;
+    e->mag_cand_t = 0;
+    e->mag_undisturbed_t = 0;
+    e->mag_reject_t = e->s.mag_max_reject_t;
+    e->mag_dist = true;
+    e->mag_have_ref = false;
+    e->mag_t_last = 0.0;
+    e->hi = orient_vec3_make(0, 0, 0);
+    for (int i = 0; i < 6; i++) {
+        e->hi_A[i] = 0;
+    }
+    e->hi_y = orient_vec3_make(0, 0, 0);
+    e->hi_ref_p = orient_vec3_make(0, 0, 0);
+    e->hi_ref_g = orient_quat_identity();
+    e->hi_ref_t = 0.0;
+    e->hi_have_ref = false;
+}
+
+void orient_ahrs_reset(orient_ahrs *ahrs)
+{
+    reset_orientation(ahrs);
+}
+
+void orient_ahrs_set_quat(orient_ahrs *ahrs, orient_quat q)
+{
+    ahrs->g = orient_quat_normalize(q);
+    ahrs->a = orient_quat_identity();
+    ahrs->h = orient_quat_identity();
+    ahrs->initialized = true;
+    ahrs->acc_n = 0; /* the acc filter state (frame I) no longer matches g */
+    ahrs->mag_n = 0;
+    ahrs->mag_warm_done = false;
+}
+
+void orient_ahrs_zero_heading(orient_ahrs *ahrs)
+{
+    /* Heading of the body x axis in the world: psi = atan2(R21, R11); rotate the world by -psi about z. */
+    orient_quat q = orient_ahrs_quat(ahrs);
+    orient_vec3 xw = orient_quat_rotate(q, orient_vec3_make(1, 0, 0));
+    orient_real psi = orient_atan2(xw.y, xw.x);
+    orient_quat rz = orient_quat_make(orient_cos(-psi / 2), 0, 0, orient_sin(-psi / 2));
+    ahrs->h = orient_quat_normalize(orient_quat_mul(rz, ahrs->h));
+}
+
+void orient_ahrs_set_mode(orient_ahrs *ahrs, orient_mode mode)
+{
+    if ((int)mode == ORIENT_MODE_9D && ahrs->mode != ORIENT_MODE_9D) {
+        ahrs->mag_n = 0; /* take the heading from the next magnetometer samples quickly */
+        ahrs->mag_warm_done = false;
+    }
+    ahrs->mode = (int)mode;
+}
+
+/* Gyro bias loop: a correction c (rotation vector, world frame, applied as q <- exp(c) (x) q) means the gyro
+ * integrated by -q^-1 c too much; feed that back into the bias (bias -= c_body / tau). */
+static void bias_feedback(orient_ahrs *e, orient_quat q, orient_vec3 c_world, orient_real dt, orient_real tau)
+{
+    orient_vec3 cb = orient_quat_rotate(orient_quat_conj(q), c_world);
+    orient_real lim = e->s.bias_clip * dt; /* clip the implied rate disagreement to bias_clip */
+    orient_real k = OR_R(1.0) / tau;
+    e->bias.x = clampr(e->bias.x - k * clampr(cb.x, lim), e->s.bias_clip);
+    e->bias.y = clampr(e->bias.y - k * clampr(cb.y, lim), e->s.bias_clip);
+    e->bias.z = clampr(e->bias.z - k * clampr(cb.z, lim), e->s.bias_clip);
+}
+
+static void rest_update(orient_ahrs *e, orient_vec3 gyr, const orient_vec3 *acc, orient_real dt)
+{
+    const orient_ahrs_settings *s = &e->s;
+    orient_real k = gain(dt, s->rest_tau);
+    bool still;
+    if (!e->rest_init) {
+        e->rest_gyr_lp = gyr;
+        e->rest_acc_lp = acc ? *acc : orient_vec3_make(0, 0, 0);
+        e->rest_init = acc != NULL;
+        return;
+    }
+    e->rest_gyr_lp = orient_vec3_add(e->rest_gyr_lp, orient_vec3_scale(orient_vec3_sub(gyr, e->rest_gyr_lp), k));
+    orient_vec3 dg = orient_vec3_sub(gyr, e->rest_gyr_lp);
+    still = orient_vec3_dot(dg, dg) < s->rest_th_gyr * s->rest_th_gyr &&
+            orient_fabs(e->rest_gyr_lp.x) <= s->bias_clip && orient_fabs(e->rest_gyr_lp.y) <= s->bias_clip &&
+            orient_fabs(e->rest_gyr_lp.z) <= s->bias_clip;
+    if (acc) {
+        e->rest_acc_lp =
+            orient_vec3_add(e->rest_acc_lp, orient_vec3_scale(orient_vec3_sub(*acc, e->rest_acc_lp), k));
+        orient_vec3 da = orient_vec3_sub(*acc, e->rest_acc_lp);
+        still = still && orient_vec3_dot(da, da) < s->rest_th_acc * s->rest_th_acc;
+    }
+    if (still) {
+        e->rest_t += dt;
+        e->rest = e->rest_t >= s->rest_min_t;
+    } else {
+        e->rest_t = 0;
+        e->rest = false;
+    }
+    if (e->rest) {
+        /* At rest the filtered gyro is the bias (ahrs.h: "estimate the bias at rest"). */
+        orient_real kb = gain(dt, s->tau_bias_rest);
+        e->bias.x += kb * clampr(e->rest_gyr_lp.x - e->bias.x, s->bias_clip);
+        e->bias.y += kb * clampr(e->rest_gyr_lp.y - e->bias.y, s->bias_clip);
+        e->bias.z += kb * clampr(e->rest_gyr_lp.z - e->bias.z, s->bias_clip);
+        /* variance of a tau-average of white noise: N^2 / (2 tau) */
+        e->bias_var += kb * (s->gyr_noise * s->gyr_noise / (2 * s->tau_bias_rest) - e->bias_var);
+    }
+}
+
+static void integrate(orient_ahrs *e, orient_vec3 w, orient_real dt)
+{
+    orient_vec3 th = orient_vec3_scale(w, dt);
+    switch (e->s.integrator) {
+    case ORIENT_INTEGRATOR_EULER: {
+        orient_quat d = orient_quat_mul(e->g, orient_quat_make(0, th.x, th.y, th.z));
+        e->g = orient_quat_normalize(orient_quat_make(e->g.w + d.w / 2, e->g.x + d.x / 2, e->g.y + d.y / 2,
+                                                      e->g.z + d.z / 2));
+        break;
+    }
+    case ORIENT_INTEGRATOR_EXP_CONING: {
+        /* Two-sample coning correction for interval-average rates (Savage 1998, "Strapdown inertial navigation
+         * integration algorithm design part 1", J. Guid. Control Dyn. 21(1), eq. 49 with the previous interval):
+         * phi = dtheta + (1/12) dtheta_prev x dtheta. */
+        orient_vec3 phi = orient_vec3_add(th, orient_vec3_scale(orient_vec3_cross(e->prev_dtheta, th), OR_R(1.0) / 12));
+        e->g = orient_quat_normalize(orient_quat_mul(e->g, orient_quat_exp(phi)));
+        break;
+    }
+    case ORIENT_INTEGRATOR_EXP:
+    default:
+        e->g = orient_quat_integrate(e->g, w, dt);
+        break;
+    }
+    e->prev_dtheta = th;
+}
+
+static void acc_update(orient_ahrs *e, orient_vec3 acc, orient_real dt)
+{
+    const orient_ahrs_settings *s = &e->s;
+    orient_real n = orient_vec3_norm(acc);
+    if (!(n > OR_R(0.0)) || (e->acc_n > 0 && orient_fabs(n - s->gravity) > s->acc_reject)) {
+        e->flags |= ORIENT_AHRS_ACC_REJECTED;
+        return;
+    }
+    /* low-pass in frame I; 1/n gain until tau_acc worth of samples have been averaged (fast start) */
+    orient_vec3 ai = orient_quat_rotate(e->g, acc);
+    orient_real k = gain(dt, s->tau_acc);
+    e->acc_n += OR_R(1.0);
+    if (k < OR_R(1.0) / e->acc_n) {
+        k = OR_R(1.0) / e->acc_n;
+    } else {
+        e->acc_n = OR_R(1.0) / k; /* cap: the warm-up is over */
+    }
+    /* two cascaded first-order stages (critically damped second order): a single stage passes v/tau of the
+     * velocity change straight through, the cascade's impulse response starts at zero so translation cancels */
+    e->acc_lp1 = orient_vec3_add(e->acc_lp1, orient_vec3_scale(orient_vec3_sub(ai, e->acc_lp1), k));
+    e->acc_lp = orient_vec3_add(e->acc_lp, orient_vec3_scale(orient_vec3_sub(e->acc_lp1, e->acc_lp), k));
+
+    /* rotate a so that the filtered gravity points up: shortest rotation v -> (0, 0, 1) */
+    orient_vec3 v = orient_vec3_normalize(orient_quat_rotate(e->a, e->acc_lp));
+    orient_quat c;
+    orient_real cw2 = (v.z + OR_R(1.0)) / 2;
+    if (cw2 > ORIENT_EPSILON) {
+        orient_real cw = orient_sqrt(cw2);
+        orient_real f = OR_R(0.5) / cw;
+        c = orient_quat_make(cw, v.y * f, -v.x * f, 0);
+    } else {
+        c = orient_quat_make(0, 1, 0, 0); /* upside down: any horizontal axis */
+    }
+    e->a = orient_quat_normalize(orient_quat_mul(c, e->a));
+
+    /* how far the recent accelerometer norms were from gravity: translation makes the corrections unfit for
+     * the bias loop (they follow the low-passed linear acceleration, not gyro drift) */
+    orient_real dev = orient_fabs(n - s->gravity);
+    e->acc_dev_lp += k * (dev - e->acc_dev_lp);
+    orient_real full = OR_R(1.0) / gain(dt, s->tau_acc);
+    if (e->acc_n >= full * OR_R(0.999) && !e->rest && s->tau_bias_motion > OR_R(0.0) &&
+        e->acc_dev_lp < s->bias_motion_max_acc) {
+        orient_quat q6 = orient_quat_mul(e->a, e->g);
+        bias_feedback(e, q6, orient_vec3_make(2 * c.x, 2 * c.y, 0), dt, s->tau_bias_motion);
+        orient_real rb = s->acc_dir_noise / s->tau_acc;
+        orient_real kb = dt / s->tau_bias_motion;
+        e->bias_var += kb * (rb * rb - e->bias_var);
+    }
+    /* inclination variance: the filtered direction's noise plus what the gyro adds meanwhile */
+    e->var_incl += k * (s->acc_dir_noise * s->acc_dir_noise - e->var_incl);
+    if (!e->initialized && e->mode == ORIENT_MODE_6D) {
+        e->initialized = true;
+    }
+}
+
+static void quat_to_mat(orient_quat q, orient_real m[9])
+{
+    orient_real xx = q.x * q.x, yy = q.y * q.y, zz = q.z * q.z, xy = q.x * q.y, xz = q.x * q.z, yz = q.y * q.z;
+    orient_real wx = q.w * q.x, wy = q.w * q.y, wz = q.w * q.z;
+    m[0] = 1 - 2 * (yy + zz); m[1] = 2 * (xy - wz); m[2] = 2 * (xz + wy);
+    m[3] = 2 * (xy + wz); m[4] = 1 - 2 * (xx + zz); m[5] = 2 * (yz - wx);
+    m[6] = 2 * (xz - wy); m[7] = 2 * (yz + wx); m[8] = 1 - 2 * (xx + yy);
+}
+
+/*
+ * Online hard-iron estimation aided by the gyroscope. With m = R^T m_w + b (b fixed in the body) and g the
+ * gyro-only rotation into the almost-inertial frame I, p = g m = c + R_g b with c constant, so two samples give
+ * p2 - p1 = (R2 - R1) b: three linear equations in b that need no knowledge of heading, and in which any
+ * homogeneous field (even a disturbed one that stays put) cancels. The normal equations are accumulated with
+ * exponential forgetting, one pair every hi_pair_t, and solved when the rotation has excited all axes.
+ * (Same principle as Troni & Whitcomb 2019, "Field sensor bias calibration with angular-rate sensors",
+ * doi:10.1109/TCST.2018.2810811, in a windowed least-squares form.)
+ */
+static void hard_iron_update(orient_ahrs *e, orient_vec3 mag, double t)
+{
+    const orient_ahrs_settings *s = &e->s;
+    orient_vec3 p = orient_quat_rotate(e->g, mag);
+    if (!e->hi_have_ref) {
+        e->hi_ref_p = p;
+        e->hi_ref_g = e->g;
+        e->hi_ref_t = t;
+        e->hi_have_ref = true;
+        return;
+    }
+    orient_real span = (orient_real)(t - e->hi_ref_t);
+    if (span < s->hi_pair_t) {
+        return;
+    }
+    orient_real r1[9], d[9];
+    quat_to_mat(e->hi_ref_g, r1);
+    quat_to_mat(e->g, d);
+    for (int i = 0; i < 9; i++) {
+        d[i] -= r1[i];
+    }
+    orient_vec3 dp = orient_vec3_sub(p, e->hi_ref_p);
+    e->hi_ref_p = p;
+    e->hi_ref_g = e->g;
+    e->hi_ref_t = t;
+    if (span > OR_R(4.0) * s->hi_pair_t) {
+        return; /* too long apart (gap, missing magnetometer): frame I may have drifted */
+    }
+    orient_real lam = OR_R(1.0) - gain(span, s->tau_hi);
+    orient_real *A = e->hi_A;
+    /* A = lam A + D^T D, y = lam y + D^T dp */
+    A[0] = lam * A[0] + d[0] * d[0] + d[3] * d[3] + d[6] * d[6];
+    A[1] = lam * A[1] + d[0] * d[1] + d[3] * d[4] + d[6] * d[7];
+    A[2] = lam * A[2] + d[0] * d[2] + d[3] * d[5] + d[6] * d[8];
+    A[3] = lam * A[3] + d[1] * d[1] + d[4] * d[4] + d[7] * d[7];
+    A[4] = lam * A[4] + d[1] * d[2] + d[4] * d[5] + d[7] * d[8];
+    A[5] = lam * A[5] + d[2] * d[2] + d[5] * d[5] + d[8] * d[8];
+    e->hi_y.x = lam * e->hi_y.x + d[0] * dp.x + d[3] * dp.y + d[6] * dp.z;
+    e->hi_y.y = lam * e->hi_y.y + d[1] * dp.x + d[4] * dp.y + d[7] * dp.z;
+    e->hi_y.z = lam * e->hi_y.z + d[2] * dp.x + d[5] * dp.y + d[8] * dp.z;
+    /* solve by the adjugate; accept only a well excited system (det / cofactor-trace bounds the smallest
+     * eigenvalue from below within a factor of 3) */
+    orient_real c0 = A[3] * A[5] - A[4] * A[4], c1 = A[2] * A[4] - A[1] * A[5], c2 = A[1] * A[4] - A[2] * A[3];
+    orient_real c3 = A[0] * A[5] - A[2] * A[2], c4 = A[1] * A[2] - A[0] * A[4], c5 = A[0] * A[3] - A[1] * A[1];
+    orient_real det = A[0] * c0 + A[1] * c1 + A[2] * c2;
+    orient_real ctr = c0 + c3 + c5;
+    if (!(ctr > OR_R(0.0)) || !(det > s->hi_min_info * ctr)) {
+        return;
+    }
+    orient_vec3 y = e->hi_y;
+    orient_vec3 b = orient_vec3_make((c0 * y.x + c1 * y.y + c2 * y.z) / det, (c1 * y.x + c3 * y.y + c4 * y.z) / det,
+                                     (c2 * y.x + c4 * y.y + c5 * y.z) / det);
+    orient_real nb = orient_vec3_norm(b);
+    if (nb <= s->hi_max) {
+        e->hi = nb >= s->hi_min ? b : orient_vec3_make(0, 0, 0);
+    }
+}
+
+static void mag_update(orient_ahrs *e, orient_vec3 mag, double t, orient_real dt_gyr)
+{
+    const orient_ahrs_settings *s = &e->s;
+    if (e->mag_n > 0 && t - e->mag_t_last < (double)s->mag_period) {
+        /* decimated: the heading filter (tau_mag of tens of seconds) gains nothing from more samples */
+        if (e->mag_dist) {
+            e->flags |= ORIENT_AHRS_MAG_REJECTED;
+        }
+        return;
+    }
+    orient_real dt = e->mag_n > 0 ? (orient_real)(t - e->mag_t_last) : dt_gyr;
+    if (dt > (orient_real)s->max_gap || !(dt > 0)) {
+        dt = dt_gyr;
+    }
+    e->mag_t_last = t;
+    if (s->tau_hi > OR_R(0.0)) {
+        hard_iron_update(e, mag, t);
+        mag = orient_vec3_sub(mag, e->hi);
+    }
+    orient_quat q6 = orient_quat_mul(e->a, e->g);
+    orient_vec3 me = orient_quat_rotate(q6, mag);
+    orient_real norm = orient_vec3_norm(me);
+    if (!(norm > OR_R(0.0))) {
+        e->flags |= ORIENT_AHRS_MAG_REJECTED;
+        return;
+    }
+    orient_real dip = me.z / norm; /* sine of the (upward) dip angle */
+
+    /* disturbance detection: norm and dip against a slowly adapted reference (VQF section 3.4) */
+    orient_real kref = gain(dt, s->tau_mag_ref);
+    if (e->mag_have_ref && orient_fabs(norm - e->mag_ref_norm) < s->mag_norm_th * e->mag_ref_norm &&
+        orient_fabs(dip - e->mag_ref_dip) < s->mag_dip_th) {
+        e->mag_undisturbed_t += dt;
+        if (e->mag_undisturbed_t >= s->mag_min_undisturbed_t) {
+            e->mag_dist = false;
+            e->mag_ref_norm += kref * (norm - e->mag_ref_norm);
+            e->mag_ref_dip += kref * (dip - e->mag_ref_dip);
+        }
+    } else {
+        e->mag_undisturbed_t = 0;
+        e->mag_dist = true;
+    }
+    /* a new homogeneous field, stable for a while during rotation, becomes the reference */
+    if (orient_fabs(norm - e->mag_cand_norm) < s->mag_norm_th * e->mag_cand_norm &&
+        orient_fabs(dip - e->mag_cand_dip) < s->mag_dip_th) {
+        /* a new field must be seen while turning (so that it is not a local disturbance merely held still);
+         * the very first one is also accepted at rest, or a resting sensor would never get a reference */
+        if (!e->mag_have_ref || orient_vec3_norm(e->rest_gyr_lp) >= s->mag_new_min_gyr) {
+            e->mag_cand_t += dt;
+        }
+        e->mag_cand_norm += kref * (norm - e->mag_cand_norm);
+        e->mag_cand_dip += kref * (dip - e->mag_cand_dip);
+        if (e->mag_dist && (e->mag_cand_t >= s->mag_new_t || (!e->mag_have_ref && e->mag_cand_t >= s->mag_new_first_t))) {
+            e->mag_ref_norm = e->mag_cand_norm;
+            e->mag_ref_dip = e->mag_cand_dip;
+            e->mag_have_ref = true;
+            e->mag_dist = false;
+            e->mag_undisturbed_t = s->mag_min_undisturbed_t;
+        }
+    } else {
+        e->mag_cand_t = 0;
+        e->mag_cand_norm = norm;
+        e->mag_cand_dip = dip;
+    }
+
+    /* heading disagreement in the current 9D frame: the horizontal field should point to +y */
+    orient_vec3 m9 = orient_quat_rotate(e->h, me);
+    orient_real err = orient_atan2(m9.x, m9.y);
+    orient_real k = gain(dt, s->tau_mag);
+    if (e->mag_dist) {
+        if (e->mag_reject_t <= s->mag_max_reject_t) {
+            e->mag_reject_t += dt;
+            k = 0;
+        } else {
+            k /= s->mag_reject_factor;
+        }
+    } else {
+        e->mag_reject_t -= s->mag_reject_factor * dt;
+        if (e->mag_reject_t < 0) {
+            e->mag_reject_t = 0;
+        }
+    }
+    if (e->mag_n < OR_R(1e6)) {
+        e->mag_n += OR_R(1.0);
+    }
+    if (!e->mag_warm_done) {
+        /* fast start: average the first tau_mag worth of headings (1/n gain), disturbed or not, as there is
+         * nothing better to go by yet; afterwards rejection has the last word */
+        orient_real kn = gain(dt, s->tau_mag);
+        if (OR_R(1.0) / e->mag_n > kn) {
+            if (k < OR_R(1.0) / e->mag_n) {
+                k = OR_R(1.0) / e->mag_n;
+            }
+        } else {
+            e->mag_warm_done = true;
+        }
+    }
+    if (k > OR_R(0.0)) {
+        orient_real ang = k * err;
+        orient_quat rz;
+        if (orient_fabs(ang) < OR_R(0.1)) {
+            rz = orient_quat_make(1, 0, 0, ang / 2); /* normalized below; angle error ang^3/24 */
+        } else {
+            rz = orient_quat_make(orient_cos(ang / 2), 0, 0, orient_sin(ang / 2));
+        }
+        e->h = orient_quat_normalize(orient_quat_mul(rz, e->h));
+        if (s->tau_bias_mag > OR_R(0.0) && e->mag_warm_done) {
+            bias_feedback(e, orient_quat_mul(e->h, q6), orient_vec3_make(0, 0, ang), dt, s->tau_bias_mag);
+        }
+        e->var_head += k * (s->mag_dir_noise * s->mag_dir_noise - e->var_head);
+    }
+    if (e->mag_dist) {
+        e->flags |= ORIENT_AHRS_MAG_REJECTED;
+    }
+    if (!e->initialized && e->acc_n > 0) {
+        e->initialized = true;
+    }
+}
+
+uint32_t orient_ahrs_update(orient_ahrs *ahrs, double t, orient_vec3 gyr, const orient_vec3 *acc,
+                            const orient_vec3 *mag)
+{
+    orient_ahrs *e = ahrs;
+    const orient_ahrs_settings *s = &e->s;
+    if (!isfinite(t) || !finite3(&gyr) || (acc && !finite3(acc)) || (mag && !finite3(mag)) ||
+        (e->have_t && !(t > e->t_last))) {
+        /* ignored entirely: the state is untouched */
+        return (e->flags & ~(uint32_t)(ORIENT_AHRS_GAP)) | ORIENT_AHRS_BAD_INPUT;
+    }
+    e->flags = 0;
+    orient_real dt = 0;
+    bool gap = false;
+    if (e->have_t) {
+        double ddt = t - e->t_last;
+        if (ddt > s->max_gap) {
+            gap = true;
+            e->flags |= ORIENT_AHRS_GAP;
+            e->prev_dtheta = orient_vec3_make(0, 0, 0);
+            /* what the gyro would have added meanwhile is unknown: widen the uncertainty by a bias-clip drift */
+            orient_real drift = s->bias_clip * (orient_real)ddt;
+            e->var_incl += drift * drift;
+            e->var_head += drift * drift;
+            dt = (orient_real)s->max_gap; /* filters treat the gap as one long step */
+        } else {
+            dt = (orient_real)ddt;
+        }
+    }
+    e->t_last = t;
+    bool first = !e->have_t;
+    e->have_t = true;
+
+    if (e->mode == ORIENT_MODE_GYRO) {
+        if (!first && !gap) {
+            integrate(e, orient_vec3_sub(gyr, e->bias), dt);
+        }
+        if (!e->initialized) {
+            e->initialized = true; /* identity, or what set_quat gave */
+        }
+        e->flags |= ORIENT_AHRS_INITIALIZED;
+        return e->flags;
+    }
+
+    if (!first) {
+        rest_update(e, gyr, acc, dt);
+        if (!gap) {
+            integrate(e, orient_vec3_sub(gyr, e->bias), dt);
+            orient_real q = s->gyr_noise * s->gyr_noise * dt + e->bias_var * dt * dt;
+            e->var_incl += q;
+            e->var_head += q;
+        }
+    } else {
+        rest_update(e, gyr, acc, 0);
+    }
+    orient_real dt_eff = first ? OR_R(0.0) : dt;
+    if (acc) {
+        acc_update(e, *acc, dt_eff);
+    }
+    if (mag && e->mode == ORIENT_MODE_9D) {
+        mag_update(e, *mag, t, dt_eff);
+    }
+    if (e->mode == ORIENT_MODE_9D && e->mag_n > 0) {
+        e->flags |= ORIENT_AHRS_MAG_USED; /* the heading has been referenced to the magnetometer */
+    }
+    if (e->rest) {
+        e->flags |= ORIENT_AHRS_REST;
+    }
+    if (e->initialized) {
+        e->flags |= ORIENT_AHRS_INITIALIZED;
+    }
+    return e->flags;
+}
+
+orient_quat orient_ahrs_quat(const orient_ahrs *ahrs)
+{
+    orient_quat q = orient_quat_mul(ahrs->a, ahrs->g);
+    if (ahrs->mode == ORIENT_MODE_9D) {
+        q = orient_quat_mul(ahrs->h, q);
+    }
+    return orient_quat_normalize(q);
+}
+
+orient_vec3 orient_ahrs_bias(const orient_ahrs *ahrs)
+{
+    return ahrs->bias;
+}
+
+void orient_ahrs_uncertainty(const orient_ahrs *ahrs, orient_real *incl_std, orient_real *heading_std)
+{
+    if (incl_std) {
+        *incl_std = orient_sqrt(ahrs->var_incl);
+    }
+    if (heading_std) {
+        /* without a magnetometer the heading is only relative to the start; report what has accumulated */
+        orient_real v = ahrs->var_head;
+        *heading_std = orient_sqrt(v > ORIENT_PI * ORIENT_PI ? ORIENT_PI * ORIENT_PI : v);
+    }
+}
+
+uint32_t orient_ahrs_flags(const orient_ahrs *ahrs)
+{
+    return ahrs->flags;
+}

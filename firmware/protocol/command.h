@@ -1,0 +1,123 @@
+/*
+ * command.h - the device side of COMMAND/REPLY (docs/PROTOCOL.md, "COMMAND (0x10) and REPLY (0x11)").
+ *
+ * orient_cmd_handle parses one COMMAND, validates every argument first and only then changes the configuration
+ * (a rejected command changes no state), and builds the REPLY. What only the device can do (reset the estimator,
+ * zero the heading, re-apply mounting/calibration, change rate or mode) is returned as ORIENT_ACT_* bits.
+ * Gyro bias calibration runs over the next samples (orient_cmd_cal_sample) and replies when done.
+ * Portable C99: no OS headers, no heap.
+ */
+#ifndef ORIENT_COMMAND_H
+#define ORIENT_COMMAND_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "frame.h"
+
+typedef enum {
+    ORIENT_CMD_START = 0x01,
+    ORIENT_CMD_STOP = 0x02,
+    ORIENT_CMD_SET_RATE = 0x03,
+    ORIENT_CMD_SET_CONTENT = 0x04,
+    ORIENT_CMD_RESET_ORIENTATION = 0x05,
+    ORIENT_CMD_ZERO_HEADING = 0x06,
+    ORIENT_CMD_CALIBRATE_GYRO = 0x07,
+    ORIENT_CMD_SET_MOUNTING = 0x08,
+    ORIENT_CMD_SET_CALIBRATION = 0x09,
+    ORIENT_CMD_GET_VERSION = 0x0A,
+    ORIENT_CMD_GET_CONFIG = 0x0B,
+    ORIENT_CMD_SET_MODE = 0x0C,
+    ORIENT_CMD_GET_STATUS = 0x0D
+} orient_cmd_id;
+
+typedef enum {
+    ORIENT_REPLY_OK = 0,
+    ORIENT_REPLY_UNKNOWN_COMMAND = 1,
+    ORIENT_REPLY_BAD_ARGUMENT = 2,
+    ORIENT_REPLY_FAILED = 3,
+    ORIENT_REPLY_BUSY = 4
+} orient_reply_status;
+
+/* What the device must do after a command (bits). */
+enum {
+    ORIENT_ACT_RESET_ORIENTATION = 1u << 0,
+    ORIENT_ACT_ZERO_HEADING = 1u << 1,
+    ORIENT_ACT_MODE = 1u << 2,        /* cfg.mode changed: orient_ahrs_set_mode */
+    ORIENT_ACT_RATE = 1u << 3,        /* cfg.rate_hz changed */
+    ORIENT_ACT_MOUNTING = 1u << 4,    /* cfg.mount_q changed */
+    ORIENT_ACT_CALIBRATION = 1u << 5, /* cfg.calib[] changed (also after a successful gyro calibration) */
+    ORIENT_ACT_STREAMING = 1u << 6,   /* cfg.streaming changed */
+    ORIENT_ACT_CONTENT = 1u << 7      /* cfg.content / samples / status_period_ms changed */
+};
+
+enum { ORIENT_SENSOR_GYRO = 0, ORIENT_SENSOR_ACC = 1, ORIENT_SENSOR_MAG = 2 };
+
+/* Per-sensor calibration, applied in the sensor frame: v_cal = matrix * (v_raw - offset). */
+typedef struct {
+    float offset[3];
+    float matrix[9]; /* row-major */
+} orient_sensor_calib;
+
+/* Everything commands can change (and GET_CONFIG reports). */
+typedef struct {
+    bool streaming;
+    uint8_t mode;              /* 0 gyro, 1 6d, 2 9d */
+    uint8_t content;           /* ORIENT_OUT_* bits of ORIENTATION frames */
+    bool samples;              /* also send SAMPLE frames */
+    uint16_t status_period_ms; /* 0 = no periodic STATUS */
+    float rate_hz;             /* orientation output rate in effect: sensor_rate_hz / decimation */
+    float sensor_rate_hz;      /* the IMU's sample rate (not settable by command) */
+    float mount_q[4];          /* sensor->body rotation, unit, w x y z */
+    orient_sensor_calib calib[3];
+} orient_device_config;
+
+/* Rest thresholds for CALIBRATE_GYRO: the standard deviation of every gyro / accelerometer axis over the window.
+ * The values are VQF's rest-detection defaults (Laidig & Seel 2023, restThGyr = 2 deg/s, restThAcc = 0.5 m/s^2). */
+#define ORIENT_CAL_REST_GYR_STD 0.034906585f /* 2 deg/s in rad/s */
+#define ORIENT_CAL_REST_ACC_STD 0.5f
+#define ORIENT_CAL_MIN_SAMPLES 10u
+
+typedef struct {
+    orient_device_config cfg;
+    char part[16];           /* IMU name for GET_VERSION, NUL-padded */
+    uint8_t fw_version[3];
+    uint32_t crc_errors;     /* command-path frames with bad COBS or bad CRC (STATUS cmd_crc_errors) */
+    uint32_t rejected;       /* other dropped frames + commands answered UNKNOWN/BAD_ARGUMENT (cmd_rejected) */
+    /* gyro calibration in progress */
+    bool calibrating;
+    uint16_t cal_cmd_seq;
+    float cal_seconds;
+    double cal_t0;
+    uint32_t cal_n;
+    double cal_sum[6], cal_sumsq[6]; /* gyro xyz, acc xyz */
+} orient_cmd_state;
+
+/* Defaults: stopped, mode 6d, quaternion only, no samples, STATUS every 1000 ms, rate = sensor rate, identity
+ * mounting and calibration. part may be NULL. */
+void orient_cmd_init(orient_cmd_state *st, float sensor_rate_hz, const char *part, const uint8_t fw_version[3]);
+
+/* Output decimation for a requested rate: round(sensor/hz), at least 1. */
+uint32_t orient_cmd_decimation(float sensor_rate_hz, float hz);
+
+/* Account a frame that arrived on the command path and was dropped (r != OK), or accepted but is not a COMMAND.
+ * Returns true when msg is a COMMAND to hand to orient_cmd_handle. */
+bool orient_cmd_accept_frame(orient_cmd_state *st, orient_frame_result r, const orient_message *msg);
+
+/* Handle one COMMAND message. status is the current STATUS body (for GET_STATUS; may be NULL, then that command
+ * FAILS). Returns true when *reply is to be sent now; false only when CALIBRATE_GYRO was accepted (its reply comes
+ * from orient_cmd_cal_sample). *actions gets ORIENT_ACT_* bits. */
+bool orient_cmd_handle(orient_cmd_state *st, const orient_message *cmd, const orient_msg_status *status,
+                       orient_msg_reply *reply, uint32_t *actions);
+
+/* One raw (uncalibrated, sensor-frame) sample while calibrating: t in s, gyr rad/s, acc m/s^2 (acc may be NULL).
+ * The window ends at the first sample at least `seconds` after the first one, and not before
+ * ORIENT_CAL_MIN_SAMPLES samples. Returns true when the calibration has ended and *reply holds its REPLY: OK with the bias (then cfg.calib[gyro]
+ * .offset is the bias and ORIENT_ACT_CALIBRATION is set) or FAILED when the sensor was not at rest. */
+bool orient_cmd_cal_sample(orient_cmd_state *st, double t, const float gyr[3], const float acc[3],
+                           orient_msg_reply *reply, uint32_t *actions);
+
+/* Abort a calibration in progress (e.g. the sensor stopped delivering samples): *reply gets FAILED. */
+bool orient_cmd_cal_abort(orient_cmd_state *st, orient_msg_reply *reply);
+
+#endif

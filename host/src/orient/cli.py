@@ -1,0 +1,238 @@
+"""The ``orient`` command line: ``orient ports | listen | log | plot | eval | send | probe | record``.
+
+``main(argv)`` is a plain function (tests call it); data goes to stdout, diagnostics to stderr; the exit code is
+returned. Where a command reads frames, ``--port`` takes a serial device, a pyserial URL (``loop://``,
+``socket://host:port``), ``-`` for stdin, or a file holding a captured byte stream (``--input FILE`` says the
+same). pyserial and smbus2 are imported only by the commands that need them.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import List, Optional
+
+DEFAULT_BAUD = 921600
+
+
+def _positive(v: str) -> float:
+    x = float(v)
+    if not x > 0:
+        raise argparse.ArgumentTypeError(f"{v} is not a positive number")
+    return x
+
+
+def _count(v: str) -> int:
+    x = int(v)
+    if x <= 0:
+        raise argparse.ArgumentTypeError(f"{v} is not a positive integer")
+    return x
+
+
+def _add_port(p: argparse.ArgumentParser, required: bool = True) -> None:
+    g = p.add_mutually_exclusive_group(required=required)
+    g.add_argument("--port", "-p", help="serial device, pyserial URL (loop://, socket://H:P), '-' or a capture file")
+    g.add_argument("--input", "-i", dest="port", help="a captured byte stream file ('-' for stdin)")
+    p.add_argument("--baud", "-b", type=int, default=DEFAULT_BAUD, help=f"baud rate (default {DEFAULT_BAUD})")
+
+
+def _bus_arg(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--bus", required=True,
+                   help="I2C bus number (/dev/i2c-N), a device path, or fake[:PART[=TRACE.csv],...] for a "
+                        "simulated bus (orient.fakebus)")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="orient", description="Orient host tool: read, log, plot and evaluate "
+                                 "orientation from an Orient board; bring up an I2C IMU.")
+    sub = ap.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+
+    sub.add_parser("ports", help="list serial ports", description="List serial ports with their descriptions.")
+
+    p = sub.add_parser("listen", help="show orientation live",
+                       description="Show decoded orientation (quaternion, roll/pitch/yaw in degrees) with a status "
+                                   "line: frame rate, dropped frames, CRC errors, garbage bytes. Piped, prints one "
+                                   "CSV line per frame.")
+    _add_port(p)
+    p.add_argument("--duration", type=_positive, help="stop after S seconds")
+    p.add_argument("--count", type=_count, help="stop after N orientation frames")
+
+    p = sub.add_parser("log", help="record to CSV",
+                       description="Record orientation (and samples) to CSV, never half-written: FILE.part is "
+                                   "renamed to FILE at the end (also on Ctrl-C or a pulled cable). See orient.log "
+                                   "for the columns.")
+    _add_port(p)
+    p.add_argument("-o", "--output", required=True, help="CSV file to write")
+    p.add_argument("--duration", type=_positive, help="stop after S seconds")
+    p.add_argument("--count", type=_count, help="stop after N rows")
+    p.add_argument("--quiet", "-q", action="store_true", help="no status line")
+
+    p = sub.add_parser("plot", help="plot live or from a file",
+                       description="Quaternion components, Euler angles and a 3-D view of the body axes. "
+                                   "'orient plot FILE.csv -o out.png|svg' offline; 'orient plot --port P' live "
+                                   "(with -o: collect for --duration, then write the image).")
+    p.add_argument("file", nargs="?", help="an orient log, orientd --replay output or a trace with truth")
+    _add_port(p, required=False)
+    p.add_argument("-o", "--output", help="image to write (.png or .svg); without it a window opens")
+    p.add_argument("--duration", type=_positive, help="live: stop after S seconds")
+    p.add_argument("--window", type=_positive, default=10.0, help="live: seconds shown (default 10)")
+    p.add_argument("--size", default="1200x800", help="image size in pixels, WxH (default 1200x800)")
+
+    p = sub.add_parser("eval", help="error against truth",
+                       description="Total, heading and inclination RMSE (BROAD definitions, orient.evaluate) of an "
+                                   "estimate (orient log CSV or orientd --replay output) against a trace's truth, "
+                                   "matched by nearest time (see orient.estimate).")
+    p.add_argument("estimate")
+    p.add_argument("trace")
+    p.add_argument("-o", "--output", help="error-over-time plot (.png or .svg)")
+    p.add_argument("--align", choices=("auto", "start", "none"), default="auto",
+                   help="shift estimate time to the trace's start: auto (only when the ranges do not overlap), "
+                        "start (always), none")
+    p.add_argument("--offset", type=float, default=0.0, help="seconds added to the estimate's time first")
+    p.add_argument("--tol", type=_positive, help="match tolerance in s (default: half the trace's sample step)")
+
+    p = sub.add_parser("send", help="send a device command",
+                       description="Send a command and print the reply. Commands: start, stop, rate HZ, "
+                                   "content euler,bias,std|none [SAMPLES 0|1] [STATUS_MS], reset, zero-heading, "
+                                   "calibrate SECONDS, mounting QW QX QY QZ, calibration gyro|acc|mag O1 O2 O3 "
+                                   "M11..M33, mode gyro|6d|9d, version, config, status, query (version+config+"
+                                   "status). Exit 0 OK, 1 the device refused, 2 bad command line, 3 no reply.")
+    _add_port(p)
+    p.add_argument("--timeout", type=_positive, help="seconds to wait for the reply (default 2; calibrate: +S)")
+    p.add_argument("cmd", metavar="COMMAND")
+    p.add_argument("values", nargs="*", metavar="VALUE")
+
+    p = sub.add_parser("probe", help="scan an I2C bus for IMUs",
+                       description="Scan an I2C bus (smbus2) and identify IMUs and magnetometers by their ID "
+                                   "registers (see orient.probe for the table).")
+    _bus_arg(p)
+    p.add_argument("--bypass", action="store_true", help="turn on an MPU-9250's I2C bypass to see its AK8963")
+
+    p = sub.add_parser("record", help="record raw samples from an I2C IMU into a trace",
+                       description="Read raw samples from an I2C IMU with smbus2 (no firmware) into a trace file "
+                                   "(see orient.record for the register setup).")
+    _bus_arg(p)
+    p.add_argument("--imu", required=True, help="mpu6050 | mpu6500 | mpu9250 | lsm6dso")
+    p.add_argument("--addr", type=lambda v: int(v, 0), help="I2C address (default 0x68, LSM6DSO 0x6a)")
+    p.add_argument("-o", "--output", required=True, help="trace CSV to write")
+    p.add_argument("--rate", type=_positive, default=200.0, help="sample rate in Hz (default 200)")
+    p.add_argument("--duration", type=_positive, help="stop after S seconds")
+    p.add_argument("--count", type=_count, help="stop after N samples")
+    p.add_argument("--gyro-range", type=int, default=2000, help="deg/s full scale (250, 500, 1000, 2000)")
+    p.add_argument("--acc-range", type=int, default=16, help="g full scale (2, 4, 8, 16)")
+    return ap
+
+
+def _open_link(args):
+    from orient.link import LinkError, open_link
+
+    try:
+        return open_link(args.port, args.baud)
+    except LinkError as e:
+        print(f"orient {args.command}: {e}", file=sys.stderr)
+        return None
+
+
+def open_bus(spec: str):
+    """An smbus2.SMBus for a number or /dev/i2c-N path, or a fake bus for ``fake...``."""
+    if spec.startswith("fake"):
+        from orient.fakebus import fake_bus_from_spec
+
+        return fake_bus_from_spec(spec)
+    try:
+        from smbus2 import SMBus
+    except ImportError:
+        raise OSError("smbus2 is not installed (pip install smbus2)") from None
+    return SMBus(int(spec) if spec.isdigit() else spec)
+
+
+def _size(v: str) -> tuple:
+    try:
+        w, h = (int(x) for x in v.lower().split("x"))
+        if w < 100 or h < 100:
+            raise ValueError
+        return w, h
+    except ValueError:
+        raise SystemExit(f"orient plot: --size {v!r}: expected WxH in pixels, e.g. 1200x800") from None
+
+
+def main(argv: Optional[List[str]] = None) -> int:
+    args = build_parser().parse_args(argv)
+    cmd = args.command
+    if cmd == "ports":
+        from orient.link import LinkError, list_ports
+
+        try:
+            ports = list_ports()
+        except LinkError as e:
+            print(f"orient ports: {e}", file=sys.stderr)
+            return 1
+        if not ports:
+            print("orient ports: no serial ports found", file=sys.stderr)
+        for dev, desc, hwid in ports:
+            print(f"{dev}\t{desc}\t{hwid}")
+        return 0
+    if cmd == "eval":
+        from orient.estimate import run_eval
+
+        return run_eval(args.estimate, args.trace, args.output, args.align, args.tol, args.offset)
+    if cmd == "plot":
+        size = _size(args.size)
+        if args.file and args.port:
+            print("orient plot: give a FILE or --port, not both", file=sys.stderr)
+            return 2
+        if args.file:
+            from orient.plot import run_plot_file
+
+            return run_plot_file(args.file, args.output, size)
+        if not args.port:
+            print("orient plot: give a FILE.csv to plot, or --port for a live plot", file=sys.stderr)
+            return 2
+        link = _open_link(args)
+        if link is None:
+            return 1
+        from orient.plot import LivePlot
+
+        return LivePlot(link, window=args.window).run(args.output, args.duration, size)
+    if cmd in ("probe", "record"):
+        try:
+            bus = open_bus(args.bus)
+        except (OSError, ValueError) as e:
+            print(f"orient {cmd}: cannot open I2C bus {args.bus}: {getattr(e, 'strerror', None) or e}",
+                  file=sys.stderr)
+            return 1
+        name = args.bus if not args.bus.isdigit() else f"/dev/i2c-{args.bus}"
+        try:
+            if cmd == "probe":
+                from orient.probe import run_probe
+
+                return run_probe(bus, name, args.bypass)
+            from orient.record import run_record
+
+            clock = getattr(bus, "clock", None)
+            sleep = getattr(bus, "sleep", None)
+            kw = {"clock": clock, "sleep": sleep} if clock and sleep else {}
+            return run_record(bus, args.imu, args.output, args.rate, args.count, args.duration, args.gyro_range,
+                              args.acc_range, args.addr, name, **kw)
+        finally:
+            bus.close()
+    link = _open_link(args)
+    if link is None:
+        return 1
+    if cmd == "listen":
+        from orient.listen import run_listen
+
+        return run_listen(link, args.duration, args.count)
+    if cmd == "log":
+        from orient.log import run_log
+
+        return run_log(link, args.output, args.duration, args.count, quiet=args.quiet)
+    if cmd == "send":
+        from orient.send import run_send
+
+        return run_send(link, args.cmd, args.values, args.timeout)
+    raise AssertionError(cmd)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

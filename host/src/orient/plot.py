@@ -1,0 +1,314 @@
+"""``orient plot``: quaternion components, Euler angles and a 3-D view of the body axes, offline or live.
+
+Offline (``orient plot FILE.csv -o out.png|svg``) reads any estimate file (orient.estimate: an ``orient log``, an
+``orientd --replay`` output, a trace with truth). Live (``orient plot --port P``) decodes in a reader thread into a
+ring buffer and redraws at screen rate with blitting, so 1 kHz input never backs up; the plot shows the last
+``--window`` seconds against time relative to now (static axes, which is what makes blitting possible). Without a
+display (or with ``-o``) matplotlib's Agg backend is used and the figure is written to the file.
+"""
+from __future__ import annotations
+
+import os
+import sys
+import threading
+import time
+from typing import Optional
+
+import numpy as np
+
+FIG_SIZE_IN = (12.0, 8.0)
+DPI = 100
+
+
+def _mpl(headless: bool):
+    import matplotlib
+
+    if headless:
+        matplotlib.use("Agg", force=True)
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _headless() -> bool:
+    return not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY") and sys.platform != "darwin" \
+        and sys.platform != "win32"
+
+
+def _rpy(q: np.ndarray) -> np.ndarray:
+    from orient.rotation import quat_to_rpy
+
+    out = np.full((len(q), 3), np.nan)
+    ok = np.isfinite(q).all(axis=1)
+    if ok.any():
+        out[ok] = quat_to_rpy(q[ok])
+    return out
+
+
+def _axes_tips(q: np.ndarray) -> np.ndarray:
+    """Body x, y, z axes in the world frame: (N, 3 axes, 3 coords)."""
+    from orient.rotation import mat_from_quat
+
+    return np.swapaxes(mat_from_quat(q), -1, -2)  # columns of R are the body axes in world coordinates
+
+
+def figure_for(t: np.ndarray, q: np.ndarray, rpy: Optional[np.ndarray] = None, title: str = "",
+               size_px: tuple = (1200, 800)):
+    """A figure with quaternion components, Euler angles (deg) and the body axes in 3-D."""
+    plt = _mpl(_headless())
+    fig = plt.figure(figsize=(size_px[0] / DPI, size_px[1] / DPI), dpi=DPI)
+    if rpy is None:
+        rpy = _rpy(q)
+    ok = np.isfinite(q).all(axis=1)
+    tq, qq, rr = t[ok], q[ok], rpy[ok]
+    ax_q = fig.add_subplot(2, 2, 1)
+    for k, (name, col) in enumerate(zip("wxyz", ("k", "r", "g", "b"))):
+        ax_q.plot(tq, qq[:, k], col, lw=1, label=f"q{name}")
+    ax_q.set_ylim(-1.05, 1.05)
+    ax_q.set_xlabel("t (s)")
+    ax_q.set_title("quaternion (body→world ENU)")
+    ax_q.legend(loc="upper right", fontsize=8, ncol=4)
+    ax_q.grid(alpha=0.3)
+    ax_e = fig.add_subplot(2, 2, 3)
+    for k, (name, col) in enumerate(zip(("roll", "pitch", "yaw"), ("r", "g", "b"))):
+        ax_e.plot(tq, np.degrees(rr[:, k]), col, lw=1, label=name)
+    ax_e.set_ylim(-185, 185)
+    ax_e.set_xlabel("t (s)")
+    ax_e.set_ylabel("deg")
+    ax_e.set_title("Euler angles (R = Rz(yaw) Ry(pitch) Rx(roll))")
+    ax_e.legend(loc="upper right", fontsize=8, ncol=3)
+    ax_e.grid(alpha=0.3)
+    ax3 = fig.add_subplot(1, 2, 2, projection="3d")
+    _draw_axes3d(ax3, qq)
+    if title:
+        fig.suptitle(title)
+    fig.subplots_adjust(left=0.06, right=0.98, bottom=0.07, top=0.92, wspace=0.15, hspace=0.35)
+    return fig
+
+
+def _draw_axes3d(ax3, q: np.ndarray) -> list:
+    """Body axes at the last sample (thick) and the paths their tips traced (thin). Returns the axis lines."""
+    cols = ("r", "g", "b")
+    lines = []
+    if len(q):
+        tips = _axes_tips(q)
+        step = max(1, len(q) // 2000)
+        for k in range(3):
+            ax3.plot(tips[::step, k, 0], tips[::step, k, 1], tips[::step, k, 2], cols[k], lw=0.5, alpha=0.4)
+        last = tips[-1]
+    else:
+        last = np.eye(3)
+    for k, name in enumerate("xyz"):
+        (ln,) = ax3.plot([0, last[k, 0]], [0, last[k, 1]], [0, last[k, 2]], cols[k], lw=3, label=f"body {name}")
+        lines.append(ln)
+    ax3.set_xlim(-1, 1)
+    ax3.set_ylim(-1, 1)
+    ax3.set_zlim(-1, 1)
+    ax3.set_xlabel("east")
+    ax3.set_ylabel("north")
+    ax3.set_zlabel("up")
+    ax3.set_title("body axes in ENU (tip paths thin)")
+    ax3.legend(loc="upper left", fontsize=8)
+    return lines
+
+
+def save(fig, path: str) -> None:
+    fig.savefig(path, dpi=DPI)
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
+
+
+def run_plot_file(path: str, out: Optional[str], size_px: tuple = (1200, 800)) -> int:
+    from orient.estimate import EstimateError, read_estimate
+
+    try:
+        est = read_estimate(path)
+    except EstimateError as e:
+        print(f"orient plot: {e}", file=sys.stderr)
+        return 1
+    rpy = None
+    if all(c in est.columns for c in ("roll", "pitch", "yaw")):
+        rpy = np.stack([est.columns[c] for c in ("roll", "pitch", "yaw")], axis=1)
+    if not np.isfinite(est.q).all(axis=1).any():
+        print(f"orient plot: {path}: no row holds a quaternion", file=sys.stderr)
+        return 1
+    fig = figure_for(est.t, est.q, rpy, title=os.path.basename(path), size_px=size_px)
+    if out is None:
+        if _headless():
+            print("orient plot: no display; give -o FILE.png|svg", file=sys.stderr)
+            return 2
+        import matplotlib.pyplot as plt
+
+        plt.show()
+        return 0
+    try:
+        save(fig, out)
+    except (OSError, ValueError) as e:
+        print(f"orient plot: cannot write {out}: {e}", file=sys.stderr)
+        return 1
+    print(f"orient plot: wrote {out}", file=sys.stderr)
+    return 0
+
+
+def plot_errors(r, out: str, title: str = "", size_px: tuple = (1200, 600)) -> None:
+    """Error over time (total, heading, inclination, deg) of an orient.estimate.EvalResult."""
+    plt = _mpl(True)
+    fig = plt.figure(figsize=(size_px[0] / DPI, size_px[1] / DPI), dpi=DPI)
+    ax = fig.add_subplot(1, 1, 1)
+    e = r.errors
+    s = r.scores
+    ax.plot(r.t, np.degrees(e.total), "k", lw=1, label=f"total (RMSE {s.total_deg:.2f}°)")
+    ax.plot(r.t, np.degrees(e.heading), "b", lw=1, label=f"heading (RMSE {s.heading_deg:.2f}°)")
+    ax.plot(r.t, np.degrees(e.inclination), "r", lw=1, label=f"inclination (RMSE {s.inclination_deg:.2f}°)")
+    ax.set_xlabel("trace t (s)")
+    ax.set_ylabel("error (deg)")
+    ax.set_title(title or "orientation error (BROAD definitions)")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="upper left")
+    fig.subplots_adjust(left=0.07, right=0.98, bottom=0.1, top=0.92)
+    save(fig, out)
+
+
+class RingBuffer:
+    """Fixed-size buffer of (t, q, rpy) filled by the reader thread, read by the drawing thread."""
+
+    def __init__(self, n: int):
+        self.t = np.full(n, np.nan)
+        self.q = np.full((n, 4), np.nan)
+        self.rpy = np.full((n, 3), np.nan)
+        self.n = n
+        self.i = 0
+        self.count = 0
+        self.lock = threading.Lock()
+
+    def add(self, t: float, q, rpy) -> None:
+        with self.lock:
+            k = self.i
+            self.t[k] = t
+            self.q[k] = q
+            self.rpy[k] = rpy
+            self.i = (k + 1) % self.n
+            self.count += 1
+
+    def snapshot(self):
+        with self.lock:
+            idx = (np.arange(self.n) + self.i) % self.n
+            return self.t[idx].copy(), self.q[idx].copy(), self.rpy[idx].copy(), self.count
+
+
+class LivePlot:
+    """Reader thread + blitted matplotlib animation over a Session."""
+
+    def __init__(self, link, window: float = 10.0, max_rate: float = 2000.0):
+        from orient.session import Session
+
+        self.session = Session(link)
+        self.window = window
+        self.buf = RingBuffer(int(window * max_rate))
+        self.stop = threading.Event()
+        self.end_reason = ""
+        self.thread = threading.Thread(target=self._reader, name="orient-plot-reader", daemon=True)
+
+    def _reader(self) -> None:
+        from orient.link import EndOfStream
+        from orient.protocol import Orientation
+        from orient.rotation import quat_to_rpy
+
+        while not self.stop.is_set():
+            try:
+                got = self.session.poll()
+            except EndOfStream as e:
+                self.end_reason = str(e)
+                break
+            for _, m in got:
+                if isinstance(m, Orientation):
+                    rpy = m.euler if m.euler is not None else quat_to_rpy(np.asarray(m.q, dtype=float))
+                    self.buf.add(m.t, m.q, rpy)
+        self.stop.set()
+
+    def build(self, size_px: tuple = (1200, 800)):
+        plt = _mpl(_headless())
+        self.fig = fig = plt.figure(figsize=(size_px[0] / DPI, size_px[1] / DPI), dpi=DPI)
+        ax_q = fig.add_subplot(2, 2, 1)
+        ax_e = fig.add_subplot(2, 2, 3)
+        ax3 = fig.add_subplot(1, 2, 2, projection="3d")
+        self.q_lines = [ax_q.plot([], [], c, lw=1, animated=True, label=f"q{n}")[0]
+                        for n, c in zip("wxyz", ("k", "r", "g", "b"))]
+        self.e_lines = [ax_e.plot([], [], c, lw=1, animated=True, label=n)[0]
+                        for n, c in zip(("roll", "pitch", "yaw"), ("r", "g", "b"))]
+        for ax, lim, title in ((ax_q, 1.05, "quaternion"), (ax_e, 185, "Euler angles (deg)")):
+            ax.set_xlim(-self.window, 0)
+            ax.set_ylim(-lim, lim)
+            ax.set_xlabel("t - now (s)")
+            ax.set_title(title)
+            ax.grid(alpha=0.3)
+            ax.legend(loc="upper left", fontsize=8, ncol=4)
+        self.axis_lines = _draw_axes3d(ax3, np.zeros((0, 4)))
+        for ln in self.axis_lines:
+            ln.set_animated(True)
+        self.text = ax_q.text(0.0, 1.12, "", transform=ax_q.transAxes, fontsize=8, animated=True)
+        fig.subplots_adjust(left=0.06, right=0.98, bottom=0.07, top=0.9, wspace=0.15, hspace=0.35)
+        return fig
+
+    def artists(self) -> list:
+        return self.q_lines + self.e_lines + self.axis_lines + [self.text]
+
+    def update(self, _frame=None) -> list:
+        t, q, rpy, count = self.buf.snapshot()
+        ok = np.isfinite(t)
+        if ok.any():
+            tn = t[ok] - t[ok][-1]
+            for k, ln in enumerate(self.q_lines):
+                ln.set_data(tn, q[ok, k])
+            for k, ln in enumerate(self.e_lines):
+                ln.set_data(tn, np.degrees(rpy[ok, k]))
+            tips = _axes_tips(q[ok][-1:])[0]
+            for k, ln in enumerate(self.axis_lines):
+                ln.set_data_3d([0, tips[k, 0]], [0, tips[k, 1]], [0, tips[k, 2]])
+        self.text.set_text(self.session.status_line())
+        return self.artists()
+
+    def run(self, out: Optional[str], duration: Optional[float], size_px: tuple = (1200, 800)) -> int:
+        self.thread.start()
+        try:
+            if out is not None or _headless():
+                if out is None:
+                    print("orient plot: no display; give -o FILE.png|svg (the plot is written at the end)",
+                          file=sys.stderr)
+                    self.stop.set()
+                    return 2
+                # Headless: collect for the duration (or until the stream ends), then draw what was collected.
+                t0 = time.monotonic()
+                while not self.stop.is_set() and (duration is None or time.monotonic() - t0 < duration):
+                    time.sleep(0.05)
+                self.stop.set()
+                self.thread.join(timeout=2)
+                t, q, rpy, count = self.buf.snapshot()
+                ok = np.isfinite(t)
+                if not ok.any():
+                    print(f"orient plot: no orientation received ({self.end_reason or 'nothing decoded'})",
+                          file=sys.stderr)
+                    return 1
+                fig = figure_for(t[ok], q[ok], rpy[ok], title=f"{self.session.link.name}: last {self.window:g} s",
+                                 size_px=size_px)
+                save(fig, out)
+                print(f"orient plot: wrote {out} ({count} orientation frames)", file=sys.stderr)
+                return 0
+            import matplotlib.pyplot as plt
+            from matplotlib.animation import FuncAnimation
+
+            self.build(size_px)
+            self._anim = FuncAnimation(self.fig, self.update, interval=1000 / 30, blit=True,
+                                       cache_frame_data=False)
+            if duration is not None:
+                timer = self.fig.canvas.new_timer(interval=int(duration * 1000))
+                timer.add_callback(plt.close, self.fig)
+                timer.start()
+            plt.show()
+            return 0
+        except KeyboardInterrupt:
+            return 0
+        finally:
+            self.stop.set()
+            self.session.link.close()

@@ -1,0 +1,316 @@
+/*
+ * test_ahrs.c - unit tests of the attitude estimator (orient/ahrs.h): integration step, gaps, bad input,
+ * initialization, rest detection and bias estimation, acceleration and magnetic disturbance rejection,
+ * a slower magnetometer, state size, finite unit output.
+ */
+#include <math.h>
+#include <string.h>
+
+#include "check.h"
+#include "orient/ahrs.h"
+#include "orient/quat.h"
+#include "orient/vec3.h"
+
+#define DEG (3.14159265358979 / 180.0)
+static const orient_vec3 G_WORLD = {0, 0, (orient_real)9.81};
+static const orient_vec3 M_WORLD = {0, (orient_real)16.0, (orient_real)-42.0}; /* Berlin-like: north, down */
+
+static orient_vec3 v3(double x, double y, double z)
+{
+    return orient_vec3_make((orient_real)x, (orient_real)y, (orient_real)z);
+}
+
+/* body-frame readings of a world vector for orientation q */
+static orient_vec3 to_body(orient_quat q, orient_vec3 w)
+{
+    return orient_quat_rotate(orient_quat_conj(q), w);
+}
+
+static double angle_deg(orient_quat a, orient_quat b)
+{
+    return (double)orient_quat_angle_between(a, b) / DEG;
+}
+
+/* inclination error: angle between the estimated and true "up" seen in the body */
+static double incl_err_deg(orient_quat est, orient_quat truth)
+{
+    orient_vec3 ue = to_body(est, v3(0, 0, 1)), ut = to_body(truth, v3(0, 0, 1));
+    double c = (double)orient_vec3_dot(ue, ut);
+    return acos(c > 1 ? 1 : c) / DEG;
+}
+
+static double heading_err_deg(orient_quat est, orient_quat truth)
+{
+    orient_vec3 xe = orient_quat_rotate(est, v3(1, 0, 0)), xt = orient_quat_rotate(truth, v3(1, 0, 0));
+    double d = atan2((double)xe.y, (double)xe.x) - atan2((double)xt.y, (double)xt.x);
+    while (d > 3.14159265358979) d -= 2 * 3.14159265358979;
+    while (d < -3.14159265358979) d += 2 * 3.14159265358979;
+    return fabs(d) / DEG;
+}
+
+static void test_constant_rate_exact(void)
+{
+    /* exp-map integration is exact for a constant rate, here up to 2000 deg/s at 100 Hz */
+    const double rates[] = {0.5, 5.0, 34.9};
+    for (int r = 0; r < 3; r++) {
+        orient_vec3 w = orient_vec3_scale(orient_vec3_normalize(v3(1, -2, 0.5)), (orient_real)rates[r]);
+        orient_ahrs e, eu;
+        orient_ahrs_settings s = orient_ahrs_default_settings;
+        orient_ahrs_init(&e, &s, ORIENT_MODE_GYRO);
+        s.integrator = ORIENT_INTEGRATOR_EULER;
+        orient_ahrs_init(&eu, &s, ORIENT_MODE_GYRO);
+        for (int i = 0; i <= 100; i++) {
+            orient_ahrs_update(&e, i * 0.01, w, NULL, NULL);
+            orient_ahrs_update(&eu, i * 0.01, w, NULL, NULL);
+        }
+        orient_quat truth = orient_quat_exp(orient_vec3_scale(w, 1.0f));
+        double err = angle_deg(orient_ahrs_quat(&e), truth), err_euler = angle_deg(orient_ahrs_quat(&eu), truth);
+        CHECK_MSG(err < 0.01, "rate %g rad/s: exp-map error %g deg after 1 s", rates[r], err);
+        if (rates[r] > 10) {
+            CHECK_MSG(err_euler > 10 * err + 0.1, "first order should be much worse: %g vs %g deg", err_euler, err);
+        }
+    }
+}
+
+static void test_jitter_and_gap(void)
+{
+    orient_ahrs e;
+    orient_ahrs_settings s = orient_ahrs_default_settings;
+    s.max_gap = 0.05;
+    orient_ahrs_init(&e, &s, ORIENT_MODE_GYRO);
+    orient_vec3 w = v3(0, 0, 1.0);
+    /* jittered time steps: the integrated angle follows the actual t differences */
+    double t = 0;
+    uint32_t f = orient_ahrs_update(&e, t, w, NULL, NULL);
+    for (int i = 0; i < 50; i++) {
+        t += (i % 3 == 0) ? 0.013 : 0.007;
+        f = orient_ahrs_update(&e, t, w, NULL, NULL);
+        CHECK(!(f & ORIENT_AHRS_GAP));
+    }
+    orient_quat expect = orient_quat_exp(v3(0, 0, t));
+    CHECK_MSG(angle_deg(orient_ahrs_quat(&e), expect) < 0.01, "jitter: %g deg", angle_deg(orient_ahrs_quat(&e), expect));
+    /* a 0.5 s gap is flagged and not integrated */
+    orient_quat before = orient_ahrs_quat(&e);
+    f = orient_ahrs_update(&e, t + 0.5, w, NULL, NULL);
+    CHECK(f & ORIENT_AHRS_GAP);
+    CHECK(angle_deg(orient_ahrs_quat(&e), before) < 1e-4);
+    f = orient_ahrs_update(&e, t + 0.51, w, NULL, NULL);
+    CHECK(!(f & ORIENT_AHRS_GAP));
+    CHECK_NEAR(angle_deg(orient_ahrs_quat(&e), before), 0.01 / DEG, 1e-3);
+}
+
+static void test_bad_input(void)
+{
+    orient_ahrs e;
+    orient_ahrs_init(&e, NULL, ORIENT_MODE_9D);
+    orient_vec3 acc = G_WORLD, mag = to_body(orient_quat_identity(), M_WORLD);
+    for (int i = 0; i < 100; i++) {
+        orient_ahrs_update(&e, i * 0.01, v3(0.01, 0, 0), &acc, &mag);
+    }
+    orient_ahrs saved = e;
+    orient_vec3 bad = v3(NAN, 0, 0), inf = v3(0, INFINITY, 0);
+    uint32_t f;
+    f = orient_ahrs_update(&e, 1.0, bad, &acc, &mag);
+    CHECK(f & ORIENT_AHRS_BAD_INPUT);
+    f = orient_ahrs_update(&e, 1.0, v3(0, 0, 0), &inf, &mag);
+    CHECK(f & ORIENT_AHRS_BAD_INPUT);
+    f = orient_ahrs_update(&e, 1.0, v3(0, 0, 0), &acc, &bad);
+    CHECK(f & ORIENT_AHRS_BAD_INPUT);
+    f = orient_ahrs_update(&e, NAN, v3(0, 0, 0), &acc, &mag);
+    CHECK(f & ORIENT_AHRS_BAD_INPUT);
+    f = orient_ahrs_update(&e, 0.5, v3(0, 0, 0), &acc, &mag); /* time going backwards */
+    CHECK(f & ORIENT_AHRS_BAD_INPUT);
+    f = orient_ahrs_update(&e, 0.99, v3(0, 0, 0), &acc, &mag); /* repeated time */
+    CHECK(f & ORIENT_AHRS_BAD_INPUT);
+    CHECK_MSG(memcmp(&saved, &e, sizeof e) == 0, "rejected input changed the state");
+    f = orient_ahrs_update(&e, 1.0, v3(0.01, 0, 0), &acc, &mag);
+    CHECK(!(f & ORIENT_AHRS_BAD_INPUT));
+}
+
+static void test_init_from_first_samples(void)
+{
+    orient_quat truth = orient_quat_normalize(orient_quat_mul(
+        orient_quat_from_axis_angle(v3(0, 0, 1), (orient_real)(120 * DEG)),
+        orient_quat_from_axis_angle(v3(1, 1, 0), (orient_real)(40 * DEG))));
+    orient_vec3 acc = to_body(truth, G_WORLD), mag = to_body(truth, M_WORLD);
+    orient_ahrs e6, e9;
+    orient_ahrs_init(&e6, NULL, ORIENT_MODE_6D);
+    orient_ahrs_init(&e9, NULL, ORIENT_MODE_9D);
+    uint32_t f6 = orient_ahrs_update(&e6, 0.0, v3(0, 0, 0), &acc, NULL);
+    uint32_t f9 = orient_ahrs_update(&e9, 0.0, v3(0, 0, 0), &acc, &mag);
+    CHECK(f6 & ORIENT_AHRS_INITIALIZED);
+    CHECK(f9 & ORIENT_AHRS_INITIALIZED);
+    CHECK(f9 & ORIENT_AHRS_MAG_USED);
+    CHECK_MSG(incl_err_deg(orient_ahrs_quat(&e6), truth) < 0.05, "6D init: %g deg",
+              incl_err_deg(orient_ahrs_quat(&e6), truth));
+    CHECK_MSG(angle_deg(orient_ahrs_quat(&e9), truth) < 0.1, "9D init: %g deg", angle_deg(orient_ahrs_quat(&e9), truth));
+    /* reset forgets the orientation and re-initializes from the next samples */
+    orient_ahrs_reset(&e9);
+    orient_ahrs_update(&e9, 0.01, v3(0, 0, 0), &acc, &mag);
+    CHECK(angle_deg(orient_ahrs_quat(&e9), truth) < 0.1);
+    /* zero_heading: heading becomes 0, inclination is kept */
+    orient_ahrs_zero_heading(&e9);
+    orient_vec3 xw = orient_quat_rotate(orient_ahrs_quat(&e9), v3(1, 0, 0));
+    CHECK_NEAR((double)atan2f(xw.y, xw.x), 0.0, 1e-4);
+    CHECK(incl_err_deg(orient_ahrs_quat(&e9), truth) < 0.1);
+}
+
+static void test_rest_and_bias(void)
+{
+    /* level sensor at rest, gyro with a constant bias: rest is detected and the bias learned */
+    const orient_vec3 bias = v3(0.01, -0.02, 0.005);
+    orient_ahrs e;
+    orient_ahrs_init(&e, NULL, ORIENT_MODE_6D);
+    orient_vec3 acc = G_WORLD;
+    uint32_t f = 0;
+    int rest_seen_at = -1;
+    for (int i = 0; i < 2000; i++) { /* 20 s at 100 Hz */
+        f = orient_ahrs_update(&e, i * 0.01, bias, &acc, NULL);
+        if ((f & ORIENT_AHRS_REST) && rest_seen_at < 0) rest_seen_at = i;
+    }
+    CHECK_MSG(rest_seen_at > 0 && rest_seen_at < 300, "rest detected at sample %d", rest_seen_at);
+    orient_vec3 b = orient_ahrs_bias(&e);
+    CHECK_NEAR((double)b.x, (double)bias.x, 2e-4);
+    CHECK_NEAR((double)b.y, (double)bias.y, 2e-4);
+    CHECK_NEAR((double)b.z, (double)bias.z, 2e-4);
+    /* the vertical bias is unobservable from the accelerometer: only rest detection gives it, so the heading
+     * stops drifting once it is learned */
+    orient_quat q0 = orient_ahrs_quat(&e);
+    for (int i = 2000; i < 3000; i++) {
+        orient_ahrs_update(&e, i * 0.01, bias, &acc, NULL);
+    }
+    CHECK_MSG(angle_deg(orient_ahrs_quat(&e), q0) < 0.1, "drift after bias learned: %g deg (unlearned: 13)",
+              angle_deg(orient_ahrs_quat(&e), q0));
+    /* rotation is not rest */
+    for (int i = 3000; i < 3100; i++) {
+        orient_quat q = orient_ahrs_quat(&e);
+        orient_vec3 a = to_body(q, G_WORLD);
+        f = orient_ahrs_update(&e, i * 0.01, orient_vec3_add(bias, v3(0, 0, 1.0)), &a, NULL);
+    }
+    CHECK(!(f & ORIENT_AHRS_REST));
+}
+
+static void test_acc_disturbance(void)
+{
+    /* a level sensor pushed sideways and stopped (a = +3 m/s^2 for 0.5 s, then -3 for 0.5 s): the inclination
+     * must stay close, whereas trusting the accelerometer sample by sample would tilt by up to 17 deg */
+    orient_ahrs e;
+    orient_ahrs_init(&e, NULL, ORIENT_MODE_6D);
+    orient_quat truth = orient_quat_identity();
+    double worst = 0;
+    for (int i = 0; i < 1000; i++) {
+        double t = i * 0.01, ax = 0;
+        if (t >= 5.0 && t < 5.5) ax = 3.0;
+        else if (t >= 5.5 && t < 6.0) ax = -3.0;
+        orient_vec3 acc = orient_vec3_add(G_WORLD, v3(ax, 0, 0));
+        orient_ahrs_update(&e, t, v3(0, 0, 0), &acc, NULL);
+        double err = incl_err_deg(orient_ahrs_quat(&e), truth);
+        if (t > 1.0 && err > worst) worst = err;
+    }
+    CHECK_MSG(worst < 2.0, "inclination error under a 3 m/s^2 push: %g deg", worst);
+}
+
+static double run_mag_scenario(orient_ahrs *e, double t0, double t1, double heading, orient_vec3 extra,
+                               int mag_every, uint32_t *any_flags, uint32_t *last_flags)
+{
+    orient_quat truth = orient_quat_from_axis_angle(v3(0, 0, 1), (orient_real)(heading * DEG));
+    orient_vec3 acc = to_body(truth, G_WORLD);
+    orient_vec3 mag = orient_vec3_add(to_body(truth, M_WORLD), extra);
+    double worst = 0;
+    int n = (int)((t1 - t0) / 0.01 + 0.5);
+    for (int i = 0; i < n; i++) {
+        uint32_t f = orient_ahrs_update(e, t0 + i * 0.01, v3(0, 0, 0), &acc, (i % mag_every) == 0 ? &mag : NULL);
+        *any_flags |= f;
+        *last_flags = f;
+        double err = heading_err_deg(orient_ahrs_quat(e), truth);
+        if (err > worst) worst = err;
+    }
+    return worst;
+}
+
+static void test_mag_disturbance_and_recovery(void)
+{
+    orient_ahrs e;
+    orient_ahrs_init(&e, NULL, ORIENT_MODE_9D);
+    uint32_t any = 0, last = 0;
+    run_mag_scenario(&e, 0, 30, 30, v3(0, 0, 0), 1, &any, &last);
+    CHECK(!(last & ORIENT_AHRS_MAG_REJECTED));
+    CHECK(heading_err_deg(orient_ahrs_quat(&e), orient_quat_from_axis_angle(v3(0, 0, 1), (orient_real)(30 * DEG))) < 0.5);
+    /* a magnet nearby (+25 uT along body x) for 10 s: rejected, heading held */
+    any = 0;
+    double worst = run_mag_scenario(&e, 30, 40, 30, v3(25, 0, 0), 1, &any, &last);
+    CHECK(any & ORIENT_AHRS_MAG_REJECTED);
+    CHECK_MSG(worst < 1.0, "heading error during the disturbance: %g deg", worst);
+    /* gone again: accepted again, heading still right */
+    any = 0;
+    worst = run_mag_scenario(&e, 40, 50, 30, v3(0, 0, 0), 1, &any, &last);
+    CHECK(!(last & ORIENT_AHRS_MAG_REJECTED));
+    CHECK(last & ORIENT_AHRS_MAG_USED);
+    CHECK_MSG(worst < 1.0, "heading error after recovery: %g deg", worst);
+    orient_real si, sh;
+    orient_ahrs_uncertainty(&e, &si, &sh);
+    CHECK(si > 0 && si < 0.05f && sh > 0 && sh < 0.1f);
+}
+
+static void test_slow_magnetometer(void)
+{
+    /* magnetometer at a tenth of the gyro rate: heading taken from it and kept */
+    orient_ahrs e;
+    orient_ahrs_init(&e, NULL, ORIENT_MODE_9D);
+    uint32_t any = 0, last = 0;
+    run_mag_scenario(&e, 0, 20, -75, v3(0, 0, 0), 10, &any, &last);
+    CHECK(last & ORIENT_AHRS_MAG_USED);
+    CHECK(heading_err_deg(orient_ahrs_quat(&e), orient_quat_from_axis_angle(v3(0, 0, 1), (orient_real)(-75 * DEG))) < 0.5);
+    /* and missing for a while: the heading is held by the gyro; the heading std grows */
+    orient_real sh0, sh1, si;
+    orient_ahrs_uncertainty(&e, &si, &sh0);
+    orient_quat truth = orient_quat_from_axis_angle(v3(0, 0, 1), (orient_real)(-75 * DEG));
+    orient_vec3 acc = to_body(truth, G_WORLD);
+    for (int i = 0; i < 500; i++) {
+        orient_ahrs_update(&e, 20 + i * 0.01, v3(0, 0, 0), &acc, NULL);
+    }
+    orient_ahrs_uncertainty(&e, &si, &sh1);
+    CHECK(sh1 > sh0);
+    CHECK(heading_err_deg(orient_ahrs_quat(&e), truth) < 0.5);
+}
+
+static void test_output_always_unit(void)
+{
+    /* wild but finite input never yields NaN or a non-unit quaternion */
+    orient_ahrs e;
+    orient_ahrs_init(&e, NULL, ORIENT_MODE_9D);
+    unsigned seed = 12345;
+    for (int i = 0; i < 5000; i++) {
+        float r[9];
+        for (int k = 0; k < 9; k++) {
+            seed = seed * 1103515245u + 12345u;
+            r[k] = ((float)((seed >> 8) & 0xffff) / 32768.0f - 1.0f) * ((i % 7 == 0) ? 1e6f : 50.0f);
+        }
+        orient_vec3 g = v3(r[0], r[1], r[2]), a = v3(r[3], r[4], r[5]), m = v3(r[6], r[7], r[8]);
+        if (i % 11 == 0) a = v3(0, 0, 0);
+        if (i % 13 == 0) m = v3(0, 0, 0);
+        orient_ahrs_update(&e, i * 0.004 + (i % 5) * 0.001, g, &a, (i % 3) ? &m : NULL);
+        orient_quat q = orient_ahrs_quat(&e);
+        double n = sqrt((double)(q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z));
+        CHECK_MSG(isfinite(n) && fabs(n - 1) < 1e-5, "sample %d: |q| = %g", i, n);
+        if (!(isfinite(n) && fabs(n - 1) < 1e-5)) break;
+    }
+    orient_real si, sh;
+    orient_ahrs_uncertainty(&e, &si, &sh);
+    CHECK(isfinite(si) && isfinite(sh));
+}
+
+int main(void)
+{
+    CHECK_MSG(sizeof(orient_ahrs) <= 1024, "state is %u bytes", (unsigned)sizeof(orient_ahrs));
+    test_constant_rate_exact();
+    test_jitter_and_gap();
+    test_bad_input();
+    test_init_from_first_samples();
+    test_rest_and_bias();
+    test_acc_disturbance();
+    test_mag_disturbance_and_recovery();
+    test_slow_magnetometer();
+    test_output_always_unit();
+    return check_report("test_ahrs");
+}
