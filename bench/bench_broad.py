@@ -27,10 +27,13 @@ from pathlib import Path
 import numpy as np
 
 from orient.evaluate import errors, score
-from orient.rotation import quat_mul
+from orient.rotation import quat_exp, quat_mul
 
 REPO = Path(__file__).resolve().parents[1]
 VQF_6D_INCL, VQF_9D_TOTAL = 0.587, 2.449  # issue 4's reference figures (measured with vqf defaults)
+# The BROAD IMU's samples lag the optical truth by a few ms (gyro-truth cross-correlation; sensor filter delay).
+# Predicting the output over that delay helps every filter alike; shown separately, never in the main table.
+LATENCY = 0.0025
 
 # NWU world -> ENU world: +90 deg about z (north = NWU x becomes ENU y), applied on the world side.
 Q_NWU_TO_ENU = np.array([np.cos(np.pi / 4), 0.0, 0.0, np.sin(np.pi / 4)])
@@ -56,9 +59,9 @@ def convert(hdf5: Path, cache: Path) -> Path:
     return out
 
 
-def run_orientd(orientd: Path, trace: Path, mode: str) -> tuple[np.ndarray, float]:
+def run_orientd(orientd: Path, trace: Path, mode: str, *extra: str) -> tuple[np.ndarray, float]:
     t0 = time.perf_counter()
-    p = subprocess.run([str(orientd), "--replay", str(trace), "--mode", mode], capture_output=True, text=True)
+    p = subprocess.run([str(orientd), "--replay", str(trace), "--mode", mode, *extra], capture_output=True, text=True)
     dt = time.perf_counter() - t0
     if p.returncode != 0:
         raise SystemExit(f"bench_broad: orientd failed on {trace}: {p.stderr.strip()}")
@@ -69,10 +72,13 @@ def run_orientd(orientd: Path, trace: Path, mode: str) -> tuple[np.ndarray, floa
     return q, dt
 
 
-def run_vqf(gyr, acc, mag, rate):
+def run_vqf(gyr, acc, mag, rate, latency: float = 0.0):
     from vqf import VQF
 
     out = VQF(1.0 / rate).updateBatch(np.ascontiguousarray(gyr), np.ascontiguousarray(acc), np.ascontiguousarray(mag))
+    if latency > 0:  # the same output prediction as orientd --latency: q (x) exp((gyr - bias) * latency)
+        d = quat_exp((gyr - out["bias"]) * latency)
+        return quat_mul(out["quat9D"], d), quat_mul(out["quat6D"], d)
     return out["quat9D"], out["quat6D"]
 
 
@@ -157,6 +163,7 @@ def main(argv=None) -> int:
     table = {n: [] for n in names}
     checks = {n: [] for n in names}
     t_replay = []
+    lat = {"Orient": [], "VQF": []}
     for f in files:
         csv = convert(f, Path(args.cache))
         with h5py.File(f, "r") as h:
@@ -170,6 +177,12 @@ def main(argv=None) -> int:
         results = {"Orient": (q9, q6)}
         for n, fn in peers:
             results[n] = fn(gyr, acc, mag, rate)
+        if not args.no_peers:
+            l9, l6 = (run_orientd(orientd, csv, m, "--latency", str(LATENCY))[0] for m in ("9d", "6d"))
+            v9, v6 = run_vqf(gyr, acc, mag, rate, LATENCY)
+            for n, (a9, a6) in (("Orient", (l9, l6)), ("VQF", (v9, v6))):
+                s9, s6 = score(a9, truth, moving), score(a6, truth, moving)
+                lat[n].append((s9.total_deg, s6.inclination_deg))
         row = f"{f.stem[:34]:<34}"
         for n in names:
             a9, a6 = results[n]
@@ -193,6 +206,12 @@ def main(argv=None) -> int:
     else:
         print(f"Orient / VQF reference figures ({VQF_9D_TOTAL} 9D total, {VQF_6D_INCL} 6D inclination): "
               f"9D {o[0] / VQF_9D_TOTAL:.3f}, 6D {o[3] / VQF_6D_INCL:.3f}")
+    if lat["Orient"]:
+        lo, lv = np.mean(lat["Orient"], axis=0), np.mean(lat["VQF"], axis=0)
+        print(f"with the output predicted {1e3 * LATENCY:g} ms ahead (orientd --latency {LATENCY}; the same applied to "
+              f"VQF's output): Orient 9D total {lo[0]:.2f}, 6D incl {lo[1]:.2f}; VQF {lv[0]:.2f}, {lv[1]:.2f}; "
+              f"Orient+latency / VQF default {lo[0] / means['VQF'][0]:.3f}, {lo[1] / means['VQF'][3]:.3f}; "
+              f"at equal latency {lo[0] / lv[0]:.3f}, {lo[1] / lv[1]:.3f}")
     n_tot = sum(t[0] for t in t_replay)
     print(f"orientd --replay wall time (process, parse and print included): "
           f"{1e3 * sum(t[1] for t in t_replay) / len(t_replay):.0f} ms per trial in 9D, "

@@ -150,11 +150,13 @@ def main(argv=None) -> int:
             parts = []
             for integ in INTEGRATORS:
                 y = np.array([r[3][integ][2] for r in sel])
-                if np.all(y > 0):
+                steps = np.array([r[4] for r in sel], dtype=float)
+                if np.all(y <= steps * F32_EPS):
+                    parts.append(f"{integ} at float rounding")  # no truncation error left to fit
+                elif np.all(y > 0):
                     parts.append(f"{integ} p={np.polyfit(x, np.log(y), 1)[0]:+.2f}")
             print(f"  {label:<17} {kind:<5} " + ", ".join(parts))
-    print("(p = -1: first-order; -2: second-order; near 0 on float-rounding-level errors, which grow with the "
-          "number of steps instead)")
+    print("(p = -2: the error falls 4x per doubling of the rate; 'at float rounding': every error <= N eps)")
     return 0
 
 

@@ -26,11 +26,17 @@ linux_cross() { # triple qemu
   cmake -S . -B "$dir" -G Ninja -DCMAKE_TOOLCHAIN_FILE="$root/cmake/$triple.cmake" \
         -DCMAKE_BUILD_TYPE=RelWithDebInfo -DORIENT_BUILD_BENCH=OFF >"$dir.configure.log" 2>&1 \
     || { echo "!! $triple: configure failed, see $dir.configure.log" >&2; tail -20 "$dir.configure.log" >&2; return 1; }
-  cmake --build "$dir" -j "$jobs" >"$dir.build.log" 2>&1 \
-    || { echo "!! $triple: build failed, see $dir.build.log" >&2; grep -E "error|FAILED" "$dir.build.log" | head -20 >&2; return 1; }
+  local rc=0
+  # Keep going past a failed target, so the tests that did build still run (a missing one fails in CTest).
+  if ! cmake --build "$dir" -j "$jobs" -- -k 0 >"$dir.build.log" 2>&1; then
+    echo "!! $triple: some targets failed to build, see $dir.build.log:" >&2
+    grep -E "^FAILED|error:" "$dir.build.log" | head -20 >&2
+    rc=1
+  fi
   file -b "$dir"/tests/c/test_* 2>/dev/null | head -1 | sed 's/^/   binaries: /'
   echo "== $triple: C tests under $qemu"
-  ctest --test-dir "$dir" --output-on-failure -j "$jobs" --timeout 300 || return 1
+  ctest --test-dir "$dir" --output-on-failure -j "$jobs" --timeout 300 || rc=1
+  return $rc
 }
 
 m4f() {
@@ -59,10 +65,12 @@ m4f() {
   arm-none-eabi-size -t "${objs[@]}" | tail -1 | awk '{printf "     text %s  data %s  bss %s bytes\n", $1, $2, $3}'
   echo "   image $dir/m4f.elf (estimator 9D + startup + libm):"
   arm-none-eabi-size "$dir/m4f.elf" | tail -1 | awk '{printf "     flash (text+data) %d bytes, RAM (data+bss, incl. 4 KiB stack) %d bytes\n", $1+$2, $2+$3}'
-  # Soft-float double helpers in the image mean some double arithmetic is left on the FPv4-SP (single only) core.
+  # The FPv4-SP unit has no double precision: every double operation left in the core is a library call.
   local dbl
-  dbl=$(arm-none-eabi-nm "$dir/m4f.elf" | grep -c -E " __aeabi_d(add|sub|mul|div|cmp|2f|f2d)| __adddf3| __muldf3| __divdf3| __extendsfdf2" || true)
-  echo "   soft-float double helper symbols linked: $dbl"
+  dbl=$(arm-none-eabi-objdump -d "$dir/m4f.elf" | awk '/^[0-9a-f]+ <.*>:$/ {fn = $2}
+        fn != "<main>:" && fn !~ /^<__aeabi/ && /\tbl\t.*<__aeabi_(d|f2d|i2d|l2d|ui2d)/ {n++; f[fn]++}
+        END {printf "%d", n; for (k in f) printf " %s%d", k, f[k]; print ""}')
+  echo "   soft-float double call sites in the core (function: count): $dbl"
   # Calls to OS-facing functions would show as undefined stubs from nosys: list any that got linked.
   local os
   os=$(arm-none-eabi-nm "$dir/m4f.elf" | grep -E " (_write|_read|_sbrk|_open|_close|malloc|printf)$" | awk '{print $3}' | tr '\n' ' ')

@@ -1,20 +1,853 @@
 /*
- * orientd - the Orient board program (see README.md and docs/PROTOCOL.md).
+ * orientd - the Orient board program (README.md; wire protocol in docs/PROTOCOL.md; flags: orientd --help).
  *
  *   orientd --replay TRACE ...   run the estimator over a trace (replay.c, CONVENTIONS.md "Replay contract")
  *   orientd --demo               show the rotation core at work (demo.c)
- *   orientd --imu PART ...       own an IMU and stream orientation frames (streaming: being written)
+ *   orientd --imu PART ...       own an IMU and stream orientation frames (this file)
+ *
+ * Streaming: samples come from a real IMU on /dev/i2c-N through the drivers (firmware/drivers), timestamped at
+ * the data-ready edge (libgpiod kernel timestamp; a timer at the sample rate without a GPIO line), or from a
+ * register-level simulated IMU (sim/devices, --imu sim --trace FILE) through the SAME drivers, timestamped by the
+ * simulated clock. Each sample is calibrated and mounted (calib.h), fed to the estimator (orient/ahrs.h), and every
+ * Nth one (N = sensor rate / output rate) becomes an ORIENTATION frame (+ SAMPLE frame if asked). Commands are read
+ * from the same port without blocking and answered (firmware/protocol/command.c); STATUS goes out periodically.
+ * One thread, one poll() loop. SIGINT/SIGTERM end it cleanly: queued frames are flushed (bounded), the GPIO line
+ * released, the tty restored, the pty link removed, exit status 0.
+ *
+ * Output pacing: in real time (hardware, or --imu sim --realtime) a port that cannot keep up loses whole frames
+ * (counted in STATUS tx_dropped_frames); with --fast the simulation waits for the port instead, so nothing is lost.
  */
+#include <errno.h>
+#include <math.h>
+#include <poll.h>
+#include <signal.h>
+#include <stdarg.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
+#include "calib.h"
+#include "clock.h"
+#include "command.h"
 #include "demo.h"
+#include "frame.h"
+#include "gpio.h"
+#include "i2c.h"
+#include "imu.h"
+#include "notify.h"
+#include "options.h"
+#include "orient/ahrs.h"
+#include "orient/euler.h"
+#include "orient/mat3.h"
+#include "orient/quat.h"
 #include "replay.h"
+#include "serial.h"
+#include "simimu.h"
+#include "trace.h"
 
-/* Weak references: replay.c and demo.c are written by other engineers at the same time; until a part lands,
- * orientd still builds and says plainly that the mode is absent from this build. */
-#pragma weak orientd_replay_main
-#pragma weak orientd_demo_main
+#define MAX_BATCH 64          /* samples per FIFO drain */
+#define CLOSE_FLUSH_MS 1000   /* how long shutdown waits for queued frames to leave */
+#define DEFAULT_HW_RATE 200.0 /* Hz, when neither --rate nor a trace gives one */
+
+static volatile sig_atomic_t g_stop;
+
+static void on_signal(int sig)
+{
+    (void)sig;
+    g_stop = 1;
+}
+
+typedef struct {
+    orientd_options opt;
+    /* sensor */
+    bool sim;
+    simimu *simdev;
+    orient_sim_row *rows;
+    size_t nrows;
+    orient_sim_table table;
+    double t_offset; /* timeline = simulated time + t_offset (the trace's first t, so that frame times are trace times) */
+    orient_quat *truth; /* per row, where the trace has truth (w = NAN where not) */
+    bool have_truth;
+    orient_i2c i2c;
+    bool i2c_open;
+    orient_bus bus;
+    orient_imu imu;
+    bool imu_open;
+    orient_drdy drdy;
+    double rate, period;
+    /* processing */
+    orient_calib calib;
+    orient_ahrs ahrs;
+    uint32_t est_flags;
+    orient_cmd_state cmd;
+    uint32_t decim, decim_count;
+    /* output */
+    orient_serial port;
+    bool port_open;
+    orient_decoder dec;
+    uint16_t seq;
+    /* counters */
+    uint64_t samples, outputs;
+    uint32_t dropped_samples, missed_irq, bus_errors;
+    double last_t, first_t;
+    bool have_t;
+    uint64_t start_us;
+    uint64_t rate_win_us, rate_win_samples;
+    float measured_rate;
+    uint64_t next_status_us;
+    orient_notify notify;   /* systemd: READY / WATCHDOG / STOPPING */
+    uint64_t wd_samples;    /* samples at the last watchdog ping: no new samples, no ping */
+    bool gyro_init_pending; /* --mode gyro in the simulation: start from the truth at the next sample */
+    bool done;
+    int exit_code;
+} orientd;
+
+static orientd D; /* one instance; static because it holds the 16 KiB output ring and the FIFO buffers */
+
+static void logmsg(const char *fmt, ...)
+{
+    va_list ap;
+    fputs("orientd: ", stderr);
+    va_start(ap, fmt);
+    vfprintf(stderr, fmt, ap);
+    va_end(ap);
+    fputc('\n', stderr);
+}
+
+/* --------------------------------------------------------------------------------------------- time */
+/* "Now" on the stream's timeline, us: the simulated clock in the simulation, CLOCK_MONOTONIC on hardware. */
+static uint64_t now_us(const orientd *d)
+{
+    if (d->sim) return (uint64_t)llround((simimu_time(d->simdev) + d->t_offset) * 1e6);
+    return orient_clock_us();
+}
+
+/* --------------------------------------------------------------------------------------------- output */
+/* Wait until the port can take n more bytes (--fast only) or a signal arrives. */
+static void wait_for_room(orientd *d, size_t n)
+{
+    while (!g_stop && ORIENT_SERIAL_RING - orient_serial_pending(&d->port) < n && !d->port.peer_gone) {
+        struct pollfd p = {d->port.wfd, POLLOUT, 0};
+        if (poll(&p, 1, 100) > 0) (void)orient_serial_flush(&d->port);
+    }
+}
+
+static void send_bytes(orientd *d, const uint8_t *b, size_t n)
+{
+    if (d->opt.fast) wait_for_room(d, n);
+    (void)orient_serial_send(&d->port, b, n); /* a frame that does not fit is dropped whole and counted */
+}
+
+static void send_msg(orientd *d, orient_message *m, uint64_t ts_us)
+{
+    uint8_t fr[ORIENT_MAX_FRAME];
+    size_t len;
+    if (d->opt.format != ORIENTD_FORMAT_BINARY) return;
+    m->h.version = ORIENT_PROTOCOL_VERSION;
+    m->h.seq = d->seq++; /* a dropped frame leaves a gap in seq: that is how the receiver sees the loss */
+    m->h.timestamp_us = ts_us;
+    if (orient_frame_encode(m, fr, sizeof fr, &len) != ORIENT_OK) {
+        logmsg("internal error: a message of type 0x%02x did not encode", m->h.type);
+        return;
+    }
+    send_bytes(d, fr, len);
+}
+
+static void send_text(orientd *d, const char *fmt, ...)
+{
+    orient_message m;
+    va_list ap;
+    int n;
+    m.h.type = ORIENT_MSG_TEXT;
+    va_start(ap, fmt);
+    n = vsnprintf(m.u.text.text, sizeof m.u.text.text, fmt, ap);
+    va_end(ap);
+    if (n < 0) return;
+    m.u.text.len = (uint8_t)(n > ORIENT_TEXT_MAX ? ORIENT_TEXT_MAX : n);
+    fprintf(stderr, "orientd: %s\n", m.u.text.text);
+    send_msg(d, &m, now_us(d));
+}
+
+static void build_status(const orientd *d, orient_msg_status *s)
+{
+    const orient_imu_stats *st = d->imu_open ? orient_imu_get_stats(&d->imu) : NULL;
+    memset(s, 0, sizeof *s);
+    s->uptime_ms = (uint32_t)((orient_clock_us() - d->start_us) / 1000u);
+    s->sample_rate_hz = d->measured_rate;
+    s->output_rate_hz = d->cmd.cfg.rate_hz;
+    s->samples = (uint32_t)d->samples;
+    s->dropped_samples = d->dropped_samples + (st ? st->dropped : 0);
+    s->missed_interrupts = d->missed_irq + (uint32_t)d->drdy.missed;
+    s->tx_dropped_frames = (uint32_t)d->port.tx_dropped_frames;
+    s->cmd_crc_errors = d->cmd.crc_errors;
+    s->cmd_rejected = d->cmd.rejected;
+    s->bus_errors = d->bus_errors + (st ? st->bus_errors : 0);
+    s->est_flags = (uint16_t)orient_ahrs_flags(&d->ahrs);
+    s->mode = d->cmd.cfg.mode;
+    s->streaming = d->cmd.cfg.streaming ? 1 : 0;
+    for (int i = 0; i < 3; i++) s->fw_version[i] = d->cmd.fw_version[i];
+}
+
+static void send_status(orientd *d)
+{
+    orient_message m;
+    m.h.type = ORIENT_MSG_STATUS;
+    build_status(d, &m.u.status);
+    send_msg(d, &m, now_us(d));
+}
+
+static void send_reply(orientd *d, const orient_msg_reply *r)
+{
+    orient_message m;
+    m.h.type = ORIENT_MSG_REPLY;
+    m.u.reply = *r;
+    send_msg(d, &m, now_us(d));
+}
+
+static float f(orient_real x)
+{
+    return (float)x;
+}
+
+static void emit_output(orientd *d, double t, const orient_imu_sample *cal)
+{
+    uint64_t ts = (uint64_t)llround(t * 1e6);
+    orient_quat q = orient_ahrs_quat(&d->ahrs);
+    if (d->opt.format == ORIENTD_FORMAT_TEXT) {
+        char line[160];
+        orient_vec3 e = orient_quat_to_rpy(q);
+        const double r2d = 180.0 / 3.14159265358979323846;
+        int n = snprintf(line, sizeof line, "%.6f,%.5f,%.5f,%.5f,%.5f,%.2f,%.2f,%.2f\n", t, (double)q.w,
+                         (double)q.x, (double)q.y, (double)q.z, (double)e.x * r2d, (double)e.y * r2d,
+                         (double)e.z * r2d);
+        if (n > 0 && (size_t)n < sizeof line) send_bytes(d, (const uint8_t *)line, (size_t)n);
+    } else {
+        orient_message m;
+        orient_msg_orientation *o = &m.u.orientation;
+        m.h.type = ORIENT_MSG_ORIENTATION;
+        o->content = d->cmd.cfg.content;
+        o->mode = d->cmd.cfg.mode;
+        o->flags = (uint16_t)d->est_flags;
+        o->q[0] = f(q.w);
+        o->q[1] = f(q.x);
+        o->q[2] = f(q.y);
+        o->q[3] = f(q.z);
+        if (o->content & ORIENT_OUT_EULER) {
+            orient_vec3 e = orient_quat_to_rpy(q);
+            o->euler[0] = f(e.x);
+            o->euler[1] = f(e.y);
+            o->euler[2] = f(e.z);
+        }
+        if (o->content & ORIENT_OUT_BIAS) {
+            orient_vec3 b = orient_ahrs_bias(&d->ahrs);
+            o->bias[0] = f(b.x);
+            o->bias[1] = f(b.y);
+            o->bias[2] = f(b.z);
+        }
+        if (o->content & ORIENT_OUT_STD) {
+            orient_real si, sh;
+            orient_ahrs_uncertainty(&d->ahrs, &si, &sh);
+            o->std[0] = f(si);
+            o->std[1] = f(sh);
+        }
+        send_msg(d, &m, ts);
+        if (d->cmd.cfg.samples) {
+            orient_msg_sample *s = &m.u.sample;
+            m.h.type = ORIENT_MSG_SAMPLE;
+            s->content = (uint8_t)(ORIENT_SAMPLE_GYRO | ORIENT_SAMPLE_ACC | (cal->has_mag ? ORIENT_SAMPLE_MAG : 0));
+            s->gyr[0] = f(cal->gyr.x);
+            s->gyr[1] = f(cal->gyr.y);
+            s->gyr[2] = f(cal->gyr.z);
+            s->acc[0] = f(cal->acc.x);
+            s->acc[1] = f(cal->acc.y);
+            s->acc[2] = f(cal->acc.z);
+            s->mag[0] = f(cal->mag.x);
+            s->mag[1] = f(cal->mag.y);
+            s->mag[2] = f(cal->mag.z);
+            send_msg(d, &m, ts);
+        }
+    }
+    d->outputs++;
+    if (d->opt.count > 0 && d->outputs >= (uint64_t)d->opt.count) d->done = true;
+}
+
+/* --------------------------------------------------------------------------------------------- configuration */
+static orient_calib3 calib3_from(const orient_sensor_calib *c)
+{
+    orient_calib3 r;
+    r.offset.x = c->offset[0];
+    r.offset.y = c->offset[1];
+    r.offset.z = c->offset[2];
+    for (int i = 0; i < 3; i++) {
+        for (int j = 0; j < 3; j++) r.m.m[i][j] = c->matrix[3 * i + j];
+    }
+    return r;
+}
+
+/* Rebuild the calibration applied to every sample from the command state (flags, then commands). */
+static int apply_calibration(orientd *d)
+{
+    orient_quat q = orient_quat_make(d->cmd.cfg.mount_q[0], d->cmd.cfg.mount_q[1], d->cmd.cfg.mount_q[2],
+                                     d->cmd.cfg.mount_q[3]);
+    orient_mat3 mount;
+    int rc = orient_mount_from_quat(q, &mount);
+    if (rc != ORIENT_OK) return rc;
+    d->calib.gyr = calib3_from(&d->cmd.cfg.calib[ORIENT_SENSOR_GYRO]);
+    d->calib.acc = calib3_from(&d->cmd.cfg.calib[ORIENT_SENSOR_ACC]);
+    d->calib.mag = calib3_from(&d->cmd.cfg.calib[ORIENT_SENSOR_MAG]);
+    d->calib.mount = mount;
+    return ORIENT_OK;
+}
+
+static void set_decimation(orientd *d)
+{
+    d->decim = orient_cmd_decimation(d->cmd.cfg.sensor_rate_hz, d->cmd.cfg.rate_hz);
+    d->decim_count = 0;
+}
+
+/* The trace's truth at timeline time t (the latest row at or before t), for --mode gyro's start. */
+static bool truth_at(const orientd *d, double t, orient_quat *q)
+{
+    size_t lo = 0, hi = d->nrows;
+    if (!d->have_truth) return false;
+    t -= d->t_offset;
+    while (hi - lo > 1) {
+        size_t mid = (lo + hi) / 2;
+        if (d->rows[mid].t <= t) lo = mid; else hi = mid;
+    }
+    if (isnan(d->truth[lo].w)) return false;
+    *q = d->truth[lo];
+    return true;
+}
+
+static void reset_estimator(orientd *d)
+{
+    orient_ahrs_reset(&d->ahrs);
+    d->gyro_init_pending = true;
+}
+
+static void apply_actions(orientd *d, uint32_t act)
+{
+    if (act & ORIENT_ACT_MODE) orient_ahrs_set_mode(&d->ahrs, (orient_mode)d->cmd.cfg.mode);
+    if (act & ORIENT_ACT_RESET_ORIENTATION) reset_estimator(d);
+    if (act & ORIENT_ACT_ZERO_HEADING) orient_ahrs_zero_heading(&d->ahrs);
+    if (act & ORIENT_ACT_RATE) set_decimation(d);
+    if (act & (ORIENT_ACT_MOUNTING | ORIENT_ACT_CALIBRATION)) (void)apply_calibration(d);
+    if (act & ORIENT_ACT_CONTENT) d->next_status_us = now_us(d) + (uint64_t)d->cmd.cfg.status_period_ms * 1000u;
+}
+
+/* --------------------------------------------------------------------------------------------- commands */
+static void service_port(orientd *d)
+{
+    uint8_t buf[512];
+    (void)orient_serial_flush(&d->port);
+    if (d->opt.format != ORIENTD_FORMAT_BINARY) return; /* commands are not accepted in text mode */
+    for (int rounds = 0; rounds < 16; rounds++) {
+        ssize_t n = orient_serial_read(&d->port, buf, sizeof buf);
+        if (n <= 0) break;
+        for (ssize_t i = 0; i < n; i++) {
+            orient_message m;
+            orient_frame_result r = orient_decoder_push(&d->dec, buf[i], &m);
+            if (orient_cmd_accept_frame(&d->cmd, r, &m)) {
+                orient_msg_status st;
+                orient_msg_reply rep;
+                uint32_t act;
+                build_status(d, &st);
+                if (orient_cmd_handle(&d->cmd, &m, &st, &rep, &act)) send_reply(d, &rep);
+                apply_actions(d, act);
+            }
+        }
+    }
+}
+
+static void maybe_status(orientd *d)
+{
+    uint64_t now = now_us(d);
+    if (d->samples != d->wd_samples) {
+        /* The systemd watchdog is fed only while samples keep coming: a stalled sensor loop gets restarted. */
+        d->wd_samples = d->samples;
+        orient_notify_watchdog(&d->notify, orient_clock_us());
+    }
+    if (now - d->rate_win_us >= 1000000u) {
+        d->measured_rate = (float)((double)(d->samples - d->rate_win_samples) * 1e6 / (double)(now - d->rate_win_us));
+        d->rate_win_us = now;
+        d->rate_win_samples = d->samples;
+    }
+    if (d->cmd.cfg.status_period_ms == 0 || now < d->next_status_us) return;
+    d->next_status_us = now + (uint64_t)d->cmd.cfg.status_period_ms * 1000u;
+    send_status(d);
+}
+
+/* --------------------------------------------------------------------------------------------- samples */
+static void process_sample(orientd *d, const orient_imu_sample *raw, double t)
+{
+    orient_imu_sample cal;
+    if (d->have_t && !(t > d->last_t)) t = d->last_t + 1e-6; /* keep time strictly increasing for the estimator */
+    if (!d->have_t) d->first_t = t;
+    d->have_t = true;
+    d->last_t = t;
+    d->samples++;
+    if (d->cmd.calibrating) {
+        const float g[3] = {f(raw->gyr.x), f(raw->gyr.y), f(raw->gyr.z)};
+        const float a[3] = {f(raw->acc.x), f(raw->acc.y), f(raw->acc.z)};
+        orient_msg_reply rep;
+        uint32_t act;
+        if (orient_cmd_cal_sample(&d->cmd, t, g, a, &rep, &act)) {
+            send_reply(d, &rep);
+            apply_actions(d, act);
+        }
+    }
+    if (d->gyro_init_pending && d->cmd.cfg.mode == ORIENT_MODE_GYRO) {
+        /* As the replay contract: gyro-only integration starts from the truth (at this first sample's time,
+         * since the driver's start-up took simulated time after the trace's first row). */
+        orient_quat q0;
+        if (truth_at(d, t, &q0)) orient_ahrs_set_quat(&d->ahrs, q0);
+    }
+    d->gyro_init_pending = false;
+    cal = orient_calib_apply(&d->calib, *raw);
+    d->est_flags = orient_ahrs_update(&d->ahrs, t, cal.gyr, &cal.acc, cal.has_mag ? &cal.mag : NULL);
+    if (d->cmd.cfg.streaming && ++d->decim_count >= d->decim) {
+        d->decim_count = 0;
+        emit_output(d, t, &cal);
+    }
+    if (d->opt.duration > 0 && t - d->first_t >= d->opt.duration) d->done = true;
+}
+
+/* Read what the IMU has and timestamp it: the newest sample at t_last, earlier ones one period apart (or by the
+ * sensor's own timestamps where it has them). */
+static void read_imu(orientd *d, double t_last)
+{
+    orient_imu_sample buf[MAX_BATCH];
+    size_t n = 0;
+    int rc;
+    for (int rounds = 0; rounds < 8; rounds++) {
+        rc = orient_imu_read(&d->imu, buf, MAX_BATCH, &n);
+        if (rc == ORIENT_EOVERFLOW) {
+            d->dropped_samples++; /* at least one; the driver counts the words it lost in its stats */
+            send_text(d, "IMU FIFO overflow: samples lost");
+        } else if (rc != ORIENT_OK) {
+            d->bus_errors++;
+            if (!d->sim && d->i2c.error[0]) logmsg("%s (%s)", orient_strerror(rc), d->i2c.error);
+            return;
+        }
+        for (size_t k = 0; k < n && !d->done; k++) {
+            double t;
+            if (buf[n - 1].has_time && buf[k].has_time)
+                t = t_last - (double)(buf[n - 1].time_us - buf[k].time_us) * 1e-6;
+            else
+                t = t_last - (double)(n - 1 - k) * d->period;
+            process_sample(d, &buf[k], t);
+        }
+        if (n < MAX_BATCH) break; /* drained */
+    }
+}
+
+/* --------------------------------------------------------------------------------------------- setup */
+static uint8_t default_addr(orient_imu_part part)
+{
+    /* MPU-6050/6500/9250: AD0 low (PS-MPU-6000A 9.2); ICM-42688-P: AP_AD0 low (DS-000347 9.6); LSM6DSO: SA0 low
+     * (DS12140 6.1.1), as on most breakout boards. */
+    return part == ORIENT_IMU_LSM6DSO ? 0x6A : 0x68;
+}
+
+static int load_trace(orientd *d)
+{
+    static orient_trace tr;
+    orient_trace_sample s;
+    size_t cap = 0;
+    int rc;
+    orient_vec3 last_g = {0, 0, 0}, last_a = {0, 0, OR_R(9.80665)};
+    if (!d->opt.trace[0]) {
+        logmsg("--imu sim needs --trace FILE (a trace CSV, CONVENTIONS.md)");
+        return -1;
+    }
+    if (orient_trace_open(&tr, d->opt.trace) != 0) {
+        logmsg("%s", orient_trace_error(&tr));
+        orient_trace_close(&tr);
+        return -1;
+    }
+    while ((rc = orient_trace_next(&tr, &s)) == 1) {
+        orient_sim_row *r;
+        if (d->nrows == cap) {
+            size_t ncap = cap ? 2 * cap : 4096;
+            orient_sim_row *nr = realloc(d->rows, ncap * sizeof *nr);
+            orient_quat *nq = nr ? realloc(d->truth, ncap * sizeof *nq) : NULL;
+            if (nr) d->rows = nr;
+            if (nq) d->truth = nq;
+            if (!nr || !nq) {
+                logmsg("%s: out of memory at %zu rows", d->opt.trace, d->nrows);
+                orient_trace_close(&tr);
+                return -1;
+            }
+            cap = ncap;
+        }
+        if (d->nrows == 0) d->t_offset = s.t > 0 ? s.t : 0.0;
+        d->truth[d->nrows] = s.has_truth ? s.truth : orient_quat_make(NAN, 0, 0, 0);
+        if (s.has_truth) d->have_truth = true;
+        r = &d->rows[d->nrows++];
+        memset(r, 0, sizeof *r);
+        r->t = s.t - d->t_offset;
+        /* Empty gyro/acc fields ("not measured") hold the previous value: the simulated sensor keeps showing it. */
+        if (s.has_gyr) last_g = s.gyr;
+        if (s.has_acc) last_a = s.acc;
+        r->in.gyr = last_g;
+        r->in.acc = last_a;
+        r->in.mag = s.mag;
+        r->in.has_mag = s.has_mag;
+        r->in.temp_c = 25.0;
+    }
+    if (rc < 0) {
+        logmsg("%s", orient_trace_error(&tr));
+        orient_trace_close(&tr);
+        return -1;
+    }
+    if (d->nrows < 2) {
+        logmsg("%s: a trace needs at least 2 samples for the simulated IMU (has %zu)", d->opt.trace, d->nrows);
+        orient_trace_close(&tr);
+        return -1;
+    }
+    if (d->opt.rate <= 0) {
+        double est = (double)(d->nrows - 1) / (d->rows[d->nrows - 1].t - d->rows[0].t);
+        d->opt.rate = tr.rate_hz > 0 ? tr.rate_hz : est;
+    }
+    orient_trace_close(&tr);
+    d->table.rows = d->rows;
+    d->table.n = d->nrows;
+    return 0;
+}
+
+static int open_imu(orientd *d, orient_imu_part part, uint8_t addr)
+{
+    orient_imu_config cfg = orient_imu_default_config;
+    int rc;
+    cfg.odr_hz = (orient_real)d->opt.rate;
+    cfg.use_fifo = !d->opt.no_fifo;
+    if (!d->sim && d->i2c.smbus) {
+        /* SMBus block transfers carry at most 32 bytes; and without I2C-block reads a FIFO cannot be drained. */
+        cfg.max_burst = ORIENT_I2C_SMBUS_BLOCK;
+        if (!d->i2c.smbus_block) cfg.use_fifo = false;
+    }
+    /* The magnetometer: required for 9d; otherwise used when the board has one (SET_MODE 9d may come later). */
+    cfg.use_mag = true;
+    rc = orient_imu_open(&d->imu, part, &d->bus, addr, &cfg);
+    if (rc != ORIENT_OK && d->opt.mode != ORIENT_MODE_9D) {
+        cfg.use_mag = false;
+        rc = orient_imu_open(&d->imu, part, &d->bus, addr, &cfg);
+    }
+    if (rc != ORIENT_OK) {
+        logmsg("%s at 0x%02x: %s%s%s", orient_imu_part_name(part), addr, orient_strerror(rc),
+               (!d->sim && d->i2c.error[0]) ? ": " : "", (!d->sim && d->i2c.error[0]) ? d->i2c.error : "");
+        return -1;
+    }
+    d->imu_open = true;
+    d->rate = (double)orient_imu_rate(&d->imu);
+    d->period = 1.0 / d->rate;
+    return 0;
+}
+
+static int setup(orientd *d)
+{
+    orient_imu_part part;
+    uint8_t addr;
+    orient_mat3 mount;
+    orient_quat mq;
+    uint8_t fw[3] = {0, 0, 0};
+    unsigned a = 0, b = 0, c = 0;
+
+    d->sim = strcmp(d->opt.imu, "sim") == 0;
+    if (d->sim) {
+        if (load_trace(d) != 0) return -1;
+        d->simdev = simimu_create(d->opt.sim_part, orient_sim_table_source, &d->table);
+        if (!d->simdev) {
+            logmsg("--sim-part: '%s' is not a simulated board (%s)", d->opt.sim_part, simimu_names());
+            return -1;
+        }
+        d->bus = *simimu_bus(d->simdev);
+        part = simimu_part(d->simdev);
+        addr = simimu_addr(d->simdev);
+    } else {
+        part = orient_imu_part_from_name(d->opt.imu);
+        if (part == ORIENT_IMU_NONE) {
+            logmsg("--imu: '%s' is not a supported part (mpu6050, mpu6500, mpu9250, lsm6dso, icm42688, sim)",
+                   d->opt.imu);
+            return -1;
+        }
+        if (d->opt.rate <= 0) d->opt.rate = DEFAULT_HW_RATE;
+        if (orient_i2c_open(&d->i2c, d->opt.bus, d->opt.smbus) != ORIENT_OK) {
+            logmsg("%s", d->i2c.error);
+            return -1;
+        }
+        d->i2c_open = true;
+        d->bus = orient_i2c_bus(&d->i2c);
+        addr = d->opt.addr >= 0 ? (uint8_t)d->opt.addr : default_addr(part);
+    }
+    if (d->opt.mount[0]) {
+        if (orient_mount_parse(d->opt.mount, &mount) != ORIENT_OK) {
+            logmsg("--mount: '%s' is neither an axis name like +x+y+z / -y+x+z nor qw,qx,qy,qz (unit)", d->opt.mount);
+            return -1;
+        }
+    } else {
+        mount = orient_mat3_identity();
+    }
+    if (d->opt.out_rate > 0 && d->opt.out_rate > d->opt.rate * 1.0001) {
+        logmsg("--out-rate %g Hz is above the sensor rate %g Hz", d->opt.out_rate, d->opt.rate);
+        return -1;
+    }
+    if (open_imu(d, part, addr) != 0) return -1;
+
+    /* Command state = the configuration; flags set its initial values. */
+    if (sscanf(ORIENT_VERSION_STRING, "%u.%u.%u", &a, &b, &c) == 3) {
+        fw[0] = (uint8_t)a;
+        fw[1] = (uint8_t)b;
+        fw[2] = (uint8_t)c;
+    }
+    orient_cmd_init(&d->cmd, (float)d->rate, orient_imu_part_name(part), fw);
+    d->cmd.cfg.streaming = !d->opt.stopped;
+    d->cmd.cfg.mode = (uint8_t)d->opt.mode;
+    d->cmd.cfg.content = (uint8_t)d->opt.content;
+    d->cmd.cfg.samples = d->opt.samples;
+    d->cmd.cfg.status_period_ms = (uint16_t)d->opt.status_period_ms;
+    if (d->opt.out_rate > 0) {
+        uint32_t n = orient_cmd_decimation((float)d->rate, (float)d->opt.out_rate);
+        d->cmd.cfg.rate_hz = (float)d->rate / (float)n;
+    }
+    mq = orient_mat3_to_quat(mount);
+    d->cmd.cfg.mount_q[0] = f(mq.w);
+    d->cmd.cfg.mount_q[1] = f(mq.x);
+    d->cmd.cfg.mount_q[2] = f(mq.y);
+    d->cmd.cfg.mount_q[3] = f(mq.z);
+    {
+        const orientd_floats *off[3] = {&d->opt.gyro_offset, &d->opt.acc_offset, &d->opt.mag_offset};
+        const orientd_floats *mat[3] = {&d->opt.gyro_matrix, &d->opt.acc_matrix, &d->opt.mag_matrix};
+        for (int s = 0; s < 3; s++) {
+            if (off[s]->set) memcpy(d->cmd.cfg.calib[s].offset, off[s]->v, 3 * sizeof(float));
+            if (mat[s]->set) memcpy(d->cmd.cfg.calib[s].matrix, mat[s]->v, 9 * sizeof(float));
+        }
+    }
+    d->calib = orient_calib_identity();
+    if (apply_calibration(d) != ORIENT_OK) {
+        logmsg("--mount: not a rotation");
+        return -1;
+    }
+    set_decimation(d);
+    orient_ahrs_init(&d->ahrs, &orient_ahrs_default_settings, (orient_mode)d->opt.mode);
+    d->gyro_init_pending = true;
+
+    /* Data-ready: a GPIO line on hardware when given, else a timer at the sample rate. */
+    if (!d->sim) {
+        int rc;
+        if (d->opt.gpio_chip[0] && d->opt.gpio_line >= 0) {
+            rc = orient_drdy_open_gpio(&d->drdy, d->opt.gpio_chip, (unsigned)d->opt.gpio_line, d->rate,
+                                       d->opt.gpio_falling);
+        } else {
+            if (d->opt.gpio_chip[0] || d->opt.gpio_line >= 0) {
+                logmsg("--gpio-chip and --gpio-line go together");
+                return -1;
+            }
+            rc = orient_drdy_open_timer(&d->drdy, d->rate);
+        }
+        if (rc != ORIENT_OK) {
+            logmsg("%s", d->drdy.error);
+            return -1;
+        }
+    }
+    if (orient_serial_open(&d->port, d->opt.port, d->opt.baud, d->opt.pty_link[0] ? d->opt.pty_link : NULL) !=
+        ORIENT_OK) {
+        logmsg("%s", d->port.error);
+        return -1;
+    }
+    d->port_open = true;
+    if (d->port.kind == ORIENT_PORT_PTY) {
+        /* The path a reader opens; tests and the host tool read it from here or from the --pty-link symlink. */
+        fprintf(stderr, "orientd: pty %s\n", d->port.slave_path);
+        fflush(stderr);
+    }
+    orient_decoder_init(&d->dec);
+    if (d->opt.format == ORIENTD_FORMAT_TEXT) {
+        static const char header[] = "t,qw,qx,qy,qz,roll_deg,pitch_deg,yaw_deg\n";
+        send_bytes(d, (const uint8_t *)header, sizeof header - 1);
+    } else {
+        static const uint8_t delim = 0; /* a receiver that joined mid-frame resynchronizes here */
+        send_bytes(d, &delim, 1);
+    }
+    send_text(d, "orientd %s: %s%s at 0x%02x, %.1f Hz, mag %s, data-ready %s, mode %s, output %.1f Hz", ORIENT_VERSION_STRING,
+              d->sim ? "simulated " : "", orient_imu_part_name(part), addr, d->rate,
+              orient_mag_part_name(orient_imu_mag_part(&d->imu)),
+              d->sim ? "simulated line" : (d->drdy.kind == ORIENT_DRDY_GPIO ? orient_drdy_api() : "timer"),
+              d->opt.mode == 0 ? "gyro" : d->opt.mode == 1 ? "6d" : "9d", (double)d->cmd.cfg.rate_hz);
+    if (d->opt.mode == ORIENT_MODE_9D && orient_imu_mag_part(&d->imu) == ORIENT_MAG_NONE)
+        send_text(d, "mode 9d without a magnetometer: heading is not referenced");
+    orient_notify_init(&d->notify);
+    (void)orient_notify_send(&d->notify, "READY=1");
+    d->rate_win_us = now_us(d);
+    d->next_status_us = d->rate_win_us + (uint64_t)d->cmd.cfg.status_period_ms * 1000u;
+    return 0;
+}
+
+/* --------------------------------------------------------------------------------------------- loops */
+/* Poll the port (commands in, frames out) for at most timeout_ms; extra is one more fd (data-ready) or -1.
+ * Returns poll's revents of extra. */
+static short poll_port(orientd *d, int timeout_ms, int extra)
+{
+    struct pollfd p[3];
+    int n = 0, ie = -1;
+    if (d->opt.format == ORIENTD_FORMAT_BINARY && d->port.rfd >= 0) {
+        p[n].fd = d->port.rfd;
+        p[n].events = POLLIN;
+        p[n++].revents = 0;
+    }
+    if (orient_serial_pending(&d->port) > 0 && !d->port.peer_gone) {
+        p[n].fd = d->port.wfd;
+        p[n].events = POLLOUT;
+        p[n++].revents = 0;
+    }
+    if (extra >= 0) {
+        ie = n;
+        p[n].fd = extra;
+        p[n].events = POLLIN;
+        p[n++].revents = 0;
+    }
+    if (poll(p, (nfds_t)n, timeout_ms) < 0) return 0; /* EINTR: the loop checks g_stop */
+    for (int i = 0; i < n; i++) {
+        /* stdin at EOF polls readable forever: stop watching it so that the loop does not spin. */
+        if (i != ie && p[i].fd == d->port.rfd && (p[i].revents & (POLLHUP | POLLERR | POLLNVAL)) &&
+            d->port.kind == ORIENT_PORT_STDIO)
+            d->port.rfd = -1;
+    }
+    service_port(d);
+    return ie >= 0 ? p[ie].revents : 0;
+}
+
+static void run_sim(orientd *d)
+{
+    uint64_t wall0 = orient_clock_us();
+    double sim0 = simimu_time(d->simdev);
+    while (!g_stop && !d->done) {
+        double tn = simimu_next_drdy(d->simdev);
+        if (tn < 0) {
+            /* No edge scheduled (a stuck line): read on the sample grid anyway and count the missed edge. */
+            tn = simimu_time(d->simdev) + d->period;
+            d->missed_irq++;
+        }
+        if (!d->opt.fast) {
+            /* Real time: sleep until the edge is due on the wall clock, serving the port meanwhile. */
+            uint64_t due = wall0 + (uint64_t)llround((tn - sim0) * 1e6);
+            for (;;) {
+                uint64_t now = orient_clock_us();
+                if (g_stop || now >= due) break;
+                (void)poll_port(d, (int)((due - now + 999) / 1000u), -1);
+            }
+        } else {
+            service_port(d);
+        }
+        if (g_stop) break;
+        simimu_advance(d->simdev, tn);
+        read_imu(d, tn + d->t_offset);
+        maybe_status(d);
+        if (simimu_source_ended(d->simdev)) {
+            send_text(d, "trace %s ended after %llu samples", d->opt.trace, (unsigned long long)d->samples);
+            break;
+        }
+    }
+}
+
+static void run_hw(orientd *d)
+{
+    /* Without an edge for this long, read anyway (a stuck data-ready line must not stall the stream). */
+    int watchdog_ms = (int)(20.0 * 1000.0 * d->period);
+    uint64_t last_event = orient_clock_us();
+    if (watchdog_ms < 50) watchdog_ms = 50;
+    while (!g_stop && !d->done) {
+        short rev = poll_port(d, watchdog_ms, d->drdy.fd);
+        uint64_t ts_ns = 0;
+        if (g_stop) break;
+        if (rev & POLLIN) {
+            int n = orient_drdy_read(&d->drdy, &ts_ns);
+            if (n < 0) {
+                logmsg("%s", d->drdy.error);
+                d->exit_code = 1;
+                break;
+            }
+            if (n > 0) {
+                last_event = orient_clock_us();
+                read_imu(d, (double)ts_ns * 1e-9);
+            }
+        } else if (orient_clock_us() - last_event >= (uint64_t)watchdog_ms * 1000u) {
+            uint64_t before = d->samples;
+            last_event = orient_clock_us();
+            read_imu(d, (double)last_event * 1e-6);
+            d->missed_irq += (uint32_t)(d->samples - before);
+        }
+        maybe_status(d);
+    }
+}
+
+static void shutdown_all(orientd *d)
+{
+    (void)orient_notify_send(&d->notify, "STOPPING=1");
+    if (d->port_open) {
+        if (!g_stop && d->opt.format == ORIENTD_FORMAT_BINARY) send_status(d); /* the final counters */
+        orient_serial_close(&d->port, CLOSE_FLUSH_MS);
+        d->port_open = false;
+    }
+    orient_drdy_close(&d->drdy);
+    if (d->imu_open) orient_imu_close(&d->imu);
+    if (d->i2c_open) orient_i2c_close(&d->i2c);
+    if (d->simdev) simimu_destroy(d->simdev);
+    free(d->rows);
+    free(d->truth);
+    d->rows = NULL;
+    d->truth = NULL;
+}
+
+static int stream_main(int argc, char **argv)
+{
+    orientd *d = &D;
+    char err[512];
+    struct sigaction sa;
+
+    memset(d, 0, sizeof *d);
+    d->drdy.fd = -1;
+    d->start_us = orient_clock_us();
+    orientd_options_default(&d->opt);
+    if (orientd_options_parse(&d->opt, argc, argv, err, sizeof err) != 0) {
+        logmsg("%s", err);
+        return 2;
+    }
+    if (d->opt.help) {
+        fputs(orientd_usage(), stdout);
+        return 0;
+    }
+    if (d->opt.version) {
+        printf("orientd %s (protocol %d, data-ready %s)\n", ORIENT_VERSION_STRING, ORIENT_PROTOCOL_VERSION,
+               orient_drdy_api());
+        return 0;
+    }
+    if (!d->opt.imu[0]) {
+        logmsg("--imu PART is required (or --replay / --demo); see --help");
+        return 2;
+    }
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_signal;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGTERM, &sa, NULL);
+    sa.sa_handler = SIG_IGN;
+    sigaction(SIGPIPE, &sa, NULL); /* a reader that goes away is EPIPE on write, handled there */
+
+    if (setup(d) != 0) {
+        shutdown_all(d);
+        return 1;
+    }
+    if (d->sim)
+        run_sim(d);
+    else
+        run_hw(d);
+    if (g_stop) fprintf(stderr, "orientd: signal received, shutting down\n");
+    shutdown_all(d);
+    return d->exit_code;
+}
 
 static int has_flag(int argc, char **argv, const char *flag)
 {
@@ -26,20 +859,7 @@ static int has_flag(int argc, char **argv, const char *flag)
 
 int main(int argc, char **argv)
 {
-    if (has_flag(argc, argv, "--replay")) {
-        if (!orientd_replay_main) {
-            fprintf(stderr, "orientd: --replay is not part of this build (firmware/app/replay.c missing)\n");
-            return 2;
-        }
-        return orientd_replay_main(argc, argv);
-    }
-    if (has_flag(argc, argv, "--demo")) {
-        if (!orientd_demo_main) {
-            fprintf(stderr, "orientd: --demo is not part of this build (firmware/app/demo.c missing)\n");
-            return 2;
-        }
-        return orientd_demo_main(argc, argv);
-    }
-    fprintf(stderr, "orientd: streaming (--imu) is not part of this build yet\n");
-    return 2;
+    if (has_flag(argc, argv, "--replay")) return orientd_replay_main(argc, argv);
+    if (has_flag(argc, argv, "--demo")) return orientd_demo_main(argc, argv);
+    return stream_main(argc, argv);
 }

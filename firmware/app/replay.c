@@ -21,7 +21,7 @@ static int usage(const char *why)
 {
     fprintf(stderr,
             "orientd: %s\nusage: orientd --replay TRACE|- [--mode gyro|6d|9d] [--integrator euler|exp|exp-coning] "
-            "[--max-gap S]\n",
+            "[--max-gap S] [--latency S]\n",
             why);
     return 2;
 }
@@ -96,6 +96,15 @@ int orientd_replay_main(int argc, char **argv)
                 return usage("--max-gap must be a positive number of seconds");
             }
             settings.max_gap = g;
+        } else if (strcmp(a, "--latency") == 0) {
+            if (i + 1 >= argc) return usage("--latency needs a time in seconds");
+            char *end = NULL;
+            errno = 0;
+            double l = strtod(argv[++i], &end);
+            if (errno || end == argv[i] || *end != '\0' || !(l >= 0) || l > 1.0) {
+                return usage("--latency must be a number of seconds in [0, 1]");
+            }
+            settings.latency = (orient_real)l;
         } else {
             char msg[160];
             snprintf(msg, sizeof msg, "unknown argument for --replay: %.100s", a);

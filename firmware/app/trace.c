@@ -4,6 +4,9 @@
  * Reads the file in large blocks and splits lines in place, so a BROAD trial (57,000 rows) parses in a few tens
  * of milliseconds; numbers go through strtod (C locale). Every error is one line: "FILE:LINE: problem".
  */
+/* Large-file interfaces on 32-bit systems (armhf): a trace may exceed 2 GiB, and readdir/open must not fail
+ * with EOVERFLOW on a file system with 64-bit inode numbers or directory offsets. */
+#define _FILE_OFFSET_BITS 64
 #include "trace.h"
 
 #include <errno.h>
@@ -166,17 +169,11 @@ static int parse_header(orient_trace *tr, char *line)
     for (;;) {
         char *comma = strchr(p, ',');
         char *name;
-        size_t n;
         int f = -1;
         if (comma) *comma = '\0';
         if (c >= ORIENT_TRACE_MAX_COLUMNS)
             return fail(tr, "header has more than %d columns", ORIENT_TRACE_MAX_COLUMNS);
         name = trim(p);
-        n = strlen(name);
-        if (n >= 2 && name[0] == '"' && name[n - 1] == '"') {
-            name[n - 1] = '\0';
-            name = trim(name + 1);
-        }
         if (*name == '\0') return fail(tr, "header column %d has no name", c + 1);
         for (i = 0; i < F_COUNT; i++)
             if (strcmp(name, field_names[i]) == 0) f = i;
@@ -287,7 +284,9 @@ static int parse_number(orient_trace *tr, int col, char *field, double *v)
     if (*s == '\0') return 0;
     errno = 0;
     x = strtod(s, &end);
-    if (end == s || *end != '\0')
+    /* Decimal only: strtod would also take hex floats ("0x1p3"), which the Python reader (orient.trace) and
+     * spreadsheets do not, and one file must read the same everywhere. */
+    if (end == s || *end != '\0' || strpbrk(s, "xX") != NULL)
         return fail(tr, "column '%s': '%s' is not a number", field_names[col], shown(s, tmp));
     if (isnan(x)) return 0;
     if (errno == ERANGE && fabs(x) > 1.0) /* overflow: strtod gives HUGE_VAL; underflow to ~0 is fine */

@@ -11,12 +11,13 @@
  *    '#' lines) is an error.
  *  - '#' lines are metadata only before the header; "# rate_hz: X" must hold a positive number (text after the
  *    number is a comment), "# frame: F" must be ENU. Other keys are kept by nobody and ignored.
- *  - A UTF-8 byte-order mark at the start and CRLF line ends are accepted; header names may be quoted and
- *    surrounded by blanks. Duplicate or empty column names, more than ORIENT_TRACE_MAX_COLUMNS columns, and a
- *    partial optional group (mx without my, say) are errors.
+ *  - A UTF-8 byte-order mark at the start and CRLF line ends are accepted; header names may be surrounded by
+ *    blanks (not quoted: a quoted name is an unknown column). Duplicate or empty column names, more than
+ *    ORIENT_TRACE_MAX_COLUMNS columns, and a partial optional group (mx without my, say) are errors.
  *  - A sensor group (gx,gy,gz), (ax,ay,az), (mx,my,mz), (qw..qz) is all present or all empty at a row; a partial
  *    group is an error. t must be present and finite at every row and strictly increase.
- *  - Values: strtod syntax in the C locale, blanks around a field allowed. +-Inf, values out of range (e.g.
+ *  - Values: decimal numbers (strtod syntax in the C locale, but no hex floats), blanks around a field allowed;
+ *    nan in any case is "not measured". +-Inf, values out of range (e.g.
  *    1e999, or beyond float range in the single-precision build) and any trailing text are errors. A truth
  *    quaternion whose norm is off 1 by more than ORIENT_TRACE_TRUTH_NORM_TOL is an error (it is not a rotation).
  *    moving is 0 or 1 (empty = unknown, -1).

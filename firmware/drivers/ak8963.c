@@ -12,7 +12,7 @@ int orient_ak8963_open(orient_imu *imu) {
     if (w != AK8963_WIA) return ORIENT_ENODEV;
     if ((rc = orient_drv_write(imu, a, AK8963_REG_CNTL2, 0x01)) != ORIENT_OK) return rc;
     orient_drv_delay(imu, 1000);
-    /* 8.3.7 / 6.3: wait at least 100 us in power-down between mode changes. */
+    /* CNTL1: wait at least 100 us in power-down between mode changes. */
     if ((rc = orient_drv_write(imu, a, AK8963_REG_CNTL1, AK8963_MODE_POWER_DOWN)) != ORIENT_OK) return rc;
     orient_drv_delay(imu, 100);
     if ((rc = orient_drv_write(imu, a, AK8963_REG_CNTL1, AK8963_MODE_FUSE_ROM)) != ORIENT_OK) return rc;
@@ -23,7 +23,7 @@ int orient_ak8963_open(orient_imu *imu) {
     orient_drv_delay(imu, 100);
     uint8_t mode = AK8963_CNTL1_16BIT | AK8963_MODE_CONT2;
     if ((rc = orient_drv_write_verify(imu, a, AK8963_REG_CNTL1, mode, 0x1F)) != ORIENT_OK) return rc;
-    /* 8.3.11: Hadj = H * ((ASA - 128) * 0.5 / 128 + 1). The AK8963 x/y/z axes are the MPU's y/x/-z
+    /* ASA register description: Hadj = H * ((ASA - 128) * 0.5 / 128 + 1). The AK8963 x/y/z axes are the MPU's y/x/-z
      * (PS-9250 9.1), so the scale of MPU axis i comes from AK axis {1,0,2}[i]. */
     static const int ak_axis[3] = {1, 0, 2};
     for (int i = 0; i < 3; i++) {
@@ -35,14 +35,14 @@ int orient_ak8963_open(orient_imu *imu) {
 }
 
 int orient_ak8963_read(orient_imu *imu, int16_t raw[3], bool *fresh) {
-    /* One burst ST1, HXL..HZH, ST2 (0x02..0x09): reading ST2 releases the data protection (8.3.6). */
+    /* One burst ST1, HXL..HZH, ST2 (0x02..0x09): reading ST2 releases the data protection (ST2). */
     uint8_t b[8];
     *fresh = false;
     int rc = orient_drv_read(imu, imu->fixed.mag_addr, AK8963_REG_ST1, b, sizeof b);
     if (rc != ORIENT_OK) return rc;
     if (!(b[0] & AK8963_ST1_DRDY)) return ORIENT_OK;
     if (b[0] & AK8963_ST1_DOR) imu->state.stats.mag_overruns++;
-    if (b[7] & AK8963_ST2_HOFL) { /* 8.3.6: the reading is not correct when HOFL is set */
+    if (b[7] & AK8963_ST2_HOFL) { /* ST2: the reading is not correct when HOFL is set */
         imu->state.stats.mag_overflows++;
         return ORIENT_OK;
     }

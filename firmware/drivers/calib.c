@@ -26,6 +26,9 @@ orient_calib orient_calib_identity(void) {
 
 int orient_mount_from_name(const char *name, orient_mat3 *r) {
     if (!name || !r) return ORIENT_EINVAL;
+    size_t len = 0;
+    while (len < 7 && name[len] != '\0') len++; /* never reads past the terminator */
+    if (len != 6) return ORIENT_EINVAL;
     orient_mat3 m;
     bool used[3] = {false, false, false};
     for (int row = 0; row < 3; row++) {
@@ -37,7 +40,6 @@ int orient_mount_from_name(const char *name, orient_mat3 *r) {
         for (int k = 0; k < 3; k++) m.m[row][k] = 0;
         m.m[row][col] = s == '+' ? 1 : -1;
     }
-    if (name[6] != '\0') return ORIENT_EINVAL;
     if (orient_mat3_det(m) < 0) return ORIENT_EINVAL; /* a mirror image is no mounting */
     *r = m;
     return ORIENT_OK;

@@ -1,7 +1,7 @@
 /*
  * icm42688.h - TDK InvenSense ICM-42688-P accelerometer + gyroscope. Source: ICM-42688-P datasheet
- * DS-000347 (rev 1.6): section 14 "Register map" / 15 "User bank 0 register descriptions" (cited by
- * register name), 6.x "FIFO" (packet structure, section 6.1), tables 1-2 (sensitivities). Sensor data and
+ * DS-000347 (rev 1.6): the "Register map" and "User bank 0 register descriptions" sections (cited by
+ * register name), the "FIFO" section (packet structure) and tables 1-2 (sensitivities). Sensor data and
  * FIFO_COUNT are big-endian by default (INTF_CONFIG0 SENSOR_DATA_ENDIAN / FIFO_COUNT_ENDIAN = 1).
  *
  * The FIFO packet 3 carries the part's own ODR timestamp (16 bits, 1 us or 16 us per count); the driver

@@ -193,7 +193,8 @@ int orient_imu_read_raw(orient_imu *imu, orient_imu_raw *out, size_t max, size_t
     int rc = part_read(imu, out, max, &got);
     *n = got;
     if (rc == ORIENT_OK && got == 0) return check_reset(imu);
-    int mrc = mag_poll(imu);
+    /* The magnetometer shares the bus: after a failed transfer it is left for the next call. */
+    int mrc = (rc == ORIENT_OK || rc == ORIENT_EOVERFLOW) ? mag_poll(imu) : ORIENT_OK;
     if (imu->state.mag_pending && got > 0) { /* the newest reading goes with the newest sample */
         orient_imu_raw *r = &out[got - 1];
         memcpy(r->mag, imu->state.mag_raw, sizeof r->mag);

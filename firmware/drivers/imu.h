@@ -90,7 +90,11 @@ extern const orient_imu_config orient_imu_default_config;
 int orient_imu_open(orient_imu *imu, orient_imu_part part, const orient_bus *bus, uint8_t addr,
                     const orient_imu_config *cfg);
 /* Read up to max samples (oldest first) into out; *n is the count read. ORIENT_EOVERFLOW reports a FIFO
- * overflow (the FIFO is reset and the samples read before it are still returned). */
+ * overflow (the FIFO is reset and the samples read before it are still returned).
+ * (Driver notes: with any error the *n samples returned are valid, read before it. ORIENT_EBUS: a transfer
+ * failed ORIENT_DRV_TRIES times, or a FIFO burst failed (the FIFO is then reset). ORIENT_ESTATE: the part
+ * had reset itself to power-on defaults; it has been configured again (stats.resets counts it) and the
+ * next reads go on normally. A magnetometer reading, when fresh, rides on the newest sample (has_mag).) */
 int orient_imu_read(orient_imu *imu, orient_imu_sample *out, size_t max, size_t *n);
 /* Actual output data rate (Hz) the part was configured to. */
 orient_real orient_imu_rate(const orient_imu *imu);

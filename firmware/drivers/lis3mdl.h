@@ -2,14 +2,14 @@
  * lis3mdl.h - ST LIS3MDL 3-axis magnetometer (external, beside an LSM6DSO or ICM-42688).
  * Source: LIS3MDL datasheet DS10530 (rev 4), section 7 "Register description" and table 3 (sensitivity).
  * Data registers are little-endian; an I2C multi-byte read needs bit 7 of the register address set
- * (DS10530 6.1.1, "the MSb of the SUB field enables address auto-increment").
+ * (DS10530, I2C operation: the MSb of the SUB field enables address auto-increment).
  */
 #ifndef ORIENT_LIS3MDL_H
 #define ORIENT_LIS3MDL_H
 
 #include "imu.h"
 
-#define LIS3MDL_ADDR_LOW 0x1C        /* SDO/SA1 low (DS10530 6.1.1) */
+#define LIS3MDL_ADDR_LOW 0x1C        /* SDO/SA1 low (DS10530, I2C operation) */
 #define LIS3MDL_ADDR_HIGH 0x1E       /* SDO/SA1 high */
 #define LIS3MDL_AUTO_INC 0x80
 #define LIS3MDL_REG_WHO_AM_I 0x0F    /* 7.1: reads 0x3D */

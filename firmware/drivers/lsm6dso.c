@@ -62,7 +62,8 @@ int orient_lsm6dso_open(orient_imu *imu) {
     }
     f->lpf_hz = f->odr_hz / accel_bw_div[bi];
     uint8_t ctrl1 = (uint8_t)(odr << 4 | accel_fs_code[ai] << 2 | (bi > 0 ? 0x02 : 0));
-    uint8_t ctrl2 = (uint8_t)(odr << 4 | (gi == 0 ? 0x02 : (gi - 1) << 2));
+    unsigned fs_g = gi == 0 ? 0x02u : (unsigned)(gi - 1) << 2; /* FS_125, else FS_G */
+    uint8_t ctrl2 = (uint8_t)((unsigned)odr << 4 | fs_g);
     uint8_t ctrl8 = (uint8_t)(bi > 0 ? (bi - 1) << 5 : 0);
     if ((rc = orient_drv_write_verify(imu, a, LSM6DSO_REG_CTRL8_XL, ctrl8, 0xFF)) != ORIENT_OK) return rc;
     if ((rc = orient_drv_write_verify(imu, a, LSM6DSO_REG_CTRL1_XL, ctrl1, 0xFF)) != ORIENT_OK) return rc;

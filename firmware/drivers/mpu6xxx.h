@@ -12,7 +12,7 @@
 
 #include "imu.h"
 
-#define MPU_ADDR_DEFAULT 0x68      /* AD0 low; 0x69 with AD0 high (PS-9250 7.2) */
+#define MPU_ADDR_DEFAULT 0x68      /* AD0 low; 0x69 with AD0 high (PS-9250, I2C interface) */
 
 #define MPU_REG_SMPLRT_DIV 0x19    /* reg 25: sample rate = internal rate / (1 + SMPLRT_DIV) */
 #define MPU_REG_CONFIG 0x1A        /* reg 26: [6] FIFO_MODE (6500/9250 only), [2:0] DLPF_CFG */
@@ -47,8 +47,8 @@
 #define MPU_WHOAMI_9250 0x71       /* RM-9250 reg 117 */
 #define MPU_WHOAMI_9255 0x73       /* MPU-9255 (same register set as the 9250) */
 
-#define MPU_FIFO_BYTES_6050 1024   /* MPU-6050 PS 3.1: 1024-byte FIFO */
-#define MPU_FIFO_BYTES_6500 512    /* PS-9250 3.1 / MPU-6500 PS: 512-byte FIFO */
+#define MPU_FIFO_BYTES_6050 1024   /* MPU-6000/6050 Product Specification: 1024-byte FIFO */
+#define MPU_FIFO_BYTES_6500 512    /* PS-9250 and MPU-6500 Product Specification: 512-byte FIFO */
 #define MPU_SAMPLE_BYTES 12        /* FIFO record with FIFO_EN = 0x78: accel xyz then gyro xyz */
 
 int orient_mpu6xxx_open(orient_imu *imu);

@@ -1,6 +1,6 @@
 /*
  * qmc5883l.h - QST QMC5883L 3-axis magnetometer (external). Source: QMC5883L datasheet rev 1.0 (QST,
- * 2016), section 9 "Registers" (register map table 13 and the control register descriptions).
+ * 2016): its register map and the control / status register descriptions.
  * Data registers 0x00-0x05 are little-endian (LSB first).
  */
 #ifndef ORIENT_QMC5883L_H
@@ -20,7 +20,7 @@
 #define QMC5883L_REG_CHIP_ID 0x0D     /* reads 0xFF */
 #define QMC5883L_CHIP_ID 0xFF
 #define QMC5883L_CONTROL1_VALUE 0x09  /* OSR 512 (00), RNG 2 G (00), ODR 100 Hz (10), continuous (01) */
-#define QMC5883L_LSB_PER_GAUSS_2 12000 /* sensitivity at +-2 G: 12000 LSB/G (datasheet table 2); 1 G = 100 uT */
+#define QMC5883L_LSB_PER_GAUSS_2 12000 /* sensitivity at +-2 G: 12000 LSB/G (datasheet specifications); 1 G = 100 uT */
 #define QMC5883L_RATE_HZ 100
 
 int orient_qmc5883l_open(orient_imu *imu);

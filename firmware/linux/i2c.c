@@ -47,6 +47,7 @@ int orient_i2c_open(orient_i2c *b, const char *path, bool force_smbus)
         return ORIENT_EIO;
     }
     b->smbus = force_smbus || !(b->funcs & I2C_FUNC_I2C);
+    b->smbus_block = (b->funcs & I2C_FUNC_SMBUS_READ_I2C_BLOCK) != 0;
     if (b->smbus && !((b->funcs & I2C_FUNC_SMBUS_READ_BYTE_DATA) && (b->funcs & I2C_FUNC_SMBUS_WRITE_BYTE_DATA))) {
         snprintf(b->error, sizeof b->error,
                  "i2c %s: adapter supports neither I2C transfers nor SMBus byte-data (funcs 0x%lx)", path, b->funcs);

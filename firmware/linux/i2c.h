@@ -28,6 +28,7 @@ typedef struct {
     char path[64];
     unsigned long funcs; /* I2C_FUNCS bits */
     bool smbus;          /* true: SMBus fallback in use */
+    bool smbus_block;    /* SMBus I2C-block reads available (else FIFO drains are impossible on SMBus) */
     int slave_addr;      /* address last set with I2C_SLAVE (SMBus path), -1 none */
     uint32_t retries;    /* transfers that needed a retry */
     uint32_t errors;     /* transfers that failed after all retries */

@@ -9,7 +9,9 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/ioctl.h>
 #include <sys/stat.h>
+#include <time.h>
 #include <unistd.h>
 
 #include "clock.h"
@@ -269,6 +271,22 @@ void orient_serial_close(orient_serial *s, int timeout_ms)
         if (s->restore_tty) (void)tcsetattr(s->wfd, TCSANOW, &s->saved);
         close(s->wfd);
     } else if (s->kind == ORIENT_PORT_PTY) {
+        /* Closing the master hangs the slave up and its reader loses what it has not read yet: wait (within the
+         * time left) until the reader has taken the queued bytes, or has made no progress for 200 ms (none). */
+        int inq = 0, last = -1;
+        uint64_t still_since = orient_clock_us();
+        while (s->slave_fd >= 0 && ioctl(s->slave_fd, TIOCINQ, &inq) == 0 && inq > 0) {
+            uint64_t now = orient_clock_us();
+            struct timespec ts = {0, 5000000};
+            if (now >= end) break;
+            if (inq != last) {
+                last = inq;
+                still_since = now;
+            } else if (now - still_since > 200000u) {
+                break;
+            }
+            nanosleep(&ts, NULL);
+        }
         if (s->link_path[0]) {
             char target[sizeof s->slave_path];
             ssize_t n = readlink(s->link_path, target, sizeof target - 1);

@@ -42,7 +42,7 @@ static void measure(sim_ak *a, int64_t t) {
     double h[3] = {a->field.y, a->field.x, -a->field.z}; /* MPU -> AK axes */
     bool bit16 = (a->regs[0x0A] & 0x10) != 0;
     double per = bit16 ? 0.15 : 0.6;
-    int32_t lim = bit16 ? 32760 : 8190; /* output range, datasheet 8.3.5 */
+    int32_t lim = bit16 ? 32760 : 8190; /* output range, datasheet HXL..HZH description */
     for (int i = 0; i < 3; i++) {
         double adj = ((double)a->asa[i] - 128.0) * 0.5 / 128.0 + 1.0;
         sim_put_le(a->regs + 0x03 + 2 * i, sim_counts(h[i] / adj, per, -lim, lim));

@@ -29,6 +29,17 @@
  *  - Noise, bias and the like are the source's business (imusim puts them in the trace).
  *  - When the clock jumps by more than 4096 sample periods, only the last 4096 are produced (the FIFO
  *    has overflowed either way).
+ *
+ * Use (what orientd --imu sim does):
+ *     simimu *s = simimu_create("mpu9250", trace_source, &ctx);   // trace rows -> orient_sim_input
+ *     orient_imu imu;
+ *     rc = orient_imu_open(&imu, simimu_part(s), simimu_bus(s), simimu_addr(s), &cfg);
+ *     for (;;) {
+ *         double t = simimu_next_drdy(s);        // < 0: line stuck or off -> report, stop
+ *         simimu_advance(s, t);                  // (or pace to real time first)
+ *         rc = orient_imu_read(&imu, buf, N, &n); // buf[n-1] is the sample of edge t
+ *         if (simimu_source_ended(s)) break;
+ *     }
  */
 #ifndef ORIENT_SIMIMU_H
 #define ORIENT_SIMIMU_H

@@ -164,7 +164,7 @@ static void test_rest_and_bias(void)
     orient_vec3 acc = G_WORLD;
     uint32_t f = 0;
     int rest_seen_at = -1;
-    for (int i = 0; i < 2000; i++) { /* 20 s at 100 Hz */
+    for (int i = 0; i < 6000; i++) { /* 60 s at 100 Hz */
         f = orient_ahrs_update(&e, i * 0.01, bias, &acc, NULL);
         if ((f & ORIENT_AHRS_REST) && rest_seen_at < 0) rest_seen_at = i;
     }
@@ -176,13 +176,13 @@ static void test_rest_and_bias(void)
     /* the vertical bias is unobservable from the accelerometer: only rest detection gives it, so the heading
      * stops drifting once it is learned */
     orient_quat q0 = orient_ahrs_quat(&e);
-    for (int i = 2000; i < 3000; i++) {
+    for (int i = 6000; i < 7000; i++) {
         orient_ahrs_update(&e, i * 0.01, bias, &acc, NULL);
     }
     CHECK_MSG(angle_deg(orient_ahrs_quat(&e), q0) < 0.1, "drift after bias learned: %g deg (unlearned: 13)",
               angle_deg(orient_ahrs_quat(&e), q0));
     /* rotation is not rest */
-    for (int i = 3000; i < 3100; i++) {
+    for (int i = 7000; i < 7100; i++) {
         orient_quat q = orient_ahrs_quat(&e);
         orient_vec3 a = to_body(q, G_WORLD);
         f = orient_ahrs_update(&e, i * 0.01, orient_vec3_add(bias, v3(0, 0, 1.0)), &a, NULL);
@@ -300,6 +300,76 @@ static void test_output_always_unit(void)
     CHECK(isfinite(si) && isfinite(sh));
 }
 
+/* interval-average rate over [t0, t1] of the motion q(t) = exp(W t z) exp(b x) exp(-W t z) (classic coning) */
+static orient_quat coning_q(double t, double beta, double W)
+{
+    orient_quat a = orient_quat_from_axis_angle(v3(0, 0, 1), (orient_real)(W * t));
+    orient_quat b = orient_quat_from_axis_angle(v3(1, 0, 0), (orient_real)beta);
+    return orient_quat_mul(orient_quat_mul(a, b), orient_quat_conj(a));
+}
+
+static void test_coning_correction(void)
+{
+    /* 10 deg cone at 2 Hz sampled at 100 Hz for 10 s: with interval-average rates the coning correction must
+     * beat the plain exponential map (Savage's two-sample algorithm removes most of the coning drift) */
+    const double beta = 10 * DEG, W = 2 * 3.14159265358979 * 2, dt = 0.01;
+    orient_ahrs ex, ec;
+    orient_ahrs_settings s = orient_ahrs_default_settings;
+    s.integrator = ORIENT_INTEGRATOR_EXP;
+    orient_ahrs_init(&ex, &s, ORIENT_MODE_GYRO);
+    s.integrator = ORIENT_INTEGRATOR_EXP_CONING;
+    orient_ahrs_init(&ec, &s, ORIENT_MODE_GYRO);
+    orient_ahrs_set_quat(&ex, coning_q(0, beta, W));
+    orient_ahrs_set_quat(&ec, coning_q(0, beta, W));
+    orient_ahrs_update(&ex, 0, v3(0, 0, 0), NULL, NULL);
+    orient_ahrs_update(&ec, 0, v3(0, 0, 0), NULL, NULL);
+    for (int i = 1; i <= 1000; i++) {
+        /* interval-average body rate (1/dt) * integral of w(t) dt, as a real gyro's sample: summed from 50 small
+         * increments (each one's log is its rate to second order). Not log(q[k-1]^-1 q[k]) / dt: for that, the
+         * plain exponential map is exact and there is no coning error to correct. */
+        orient_vec3 w = v3(0, 0, 0);
+        for (int j = 0; j < 50; j++) {
+            double ta = (i - 1) * dt + j * dt / 50, tb = ta + dt / 50;
+            orient_quat d = orient_quat_mul(orient_quat_conj(coning_q(ta, beta, W)), coning_q(tb, beta, W));
+            w = orient_vec3_add(w, orient_quat_log(d));
+        }
+        w = orient_vec3_scale(w, (orient_real)(1.0 / dt));
+        orient_ahrs_update(&ex, i * dt, w, NULL, NULL);
+        orient_ahrs_update(&ec, i * dt, w, NULL, NULL);
+    }
+    orient_quat truth = coning_q(1000 * dt, beta, W);
+    double e_exp = angle_deg(orient_ahrs_quat(&ex), truth), e_con = angle_deg(orient_ahrs_quat(&ec), truth);
+    CHECK_MSG(e_con < 0.5 * e_exp, "coning: exp %g deg, exp+coning %g deg after 10 s", e_exp, e_con);
+}
+
+static void test_hard_iron(void)
+{
+    /* a magnet fixed to the sensor (+15 uT along body z, -8 along x) while it turns about changing axes: the
+     * online estimate finds it and the heading stays right */
+    const orient_vec3 hard = v3(-8, 0, 15);
+    orient_ahrs e;
+    orient_ahrs_init(&e, NULL, ORIENT_MODE_9D);
+    orient_quat q = orient_quat_identity();
+    double worst_late = 0;
+    const double dt = 0.01;
+    for (int i = 0; i < 12000; i++) { /* 120 s */
+        double t = i * dt;
+        orient_vec3 w = v3(0.8 * sin(0.37 * t), 0.6 * sin(0.23 * t + 1), 1.0 * cos(0.11 * t));
+        if (i > 0) q = orient_quat_integrate(q, w, (orient_real)dt);
+        orient_vec3 acc = to_body(q, G_WORLD);
+        orient_vec3 mag = orient_vec3_add(to_body(q, M_WORLD), hard);
+        orient_ahrs_update(&e, t, w, &acc, &mag);
+        if (t > 90) {
+            double err = heading_err_deg(orient_ahrs_quat(&e), q);
+            if (err > worst_late) worst_late = err;
+        }
+    }
+    orient_vec3 d = orient_vec3_sub(e.hi, hard);
+    CHECK_MSG(orient_vec3_norm(d) < 1.0f, "hard iron estimate (%g, %g, %g), true (-8, 0, 15)", (double)e.hi.x,
+              (double)e.hi.y, (double)e.hi.z);
+    CHECK_MSG(worst_late < 2.0, "heading error with a hard iron, after 90 s: %g deg", worst_late);
+}
+
 int main(void)
 {
     CHECK_MSG(sizeof(orient_ahrs) <= 1024, "state is %u bytes", (unsigned)sizeof(orient_ahrs));
@@ -312,5 +382,7 @@ int main(void)
     test_mag_disturbance_and_recovery();
     test_slow_magnetometer();
     test_output_always_unit();
+    test_coning_correction();
+    test_hard_iron();
     return check_report("test_ahrs");
 }

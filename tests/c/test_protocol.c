@@ -66,11 +66,15 @@ static long parse_hex(const char *s, uint8_t *out, size_t cap)
 /* Split "KIND NAME : A : B" into its parts (in place). Returns the number of ':'-separated fields after NAME. */
 static int split_line(char *l, char **kind, char **name, char **parts, int maxparts)
 {
+    static char empty[1];
     int np = 0;
     char *p;
+    for (int i = 0; i < maxparts; i++) parts[i] = empty;
     l[strcspn(l, "\n")] = '\0';
     *kind = strtok(l, " ");
-    *name = strtok(NULL, " ");
+    *name = *kind ? strtok(NULL, " ") : NULL;
+    if (!*kind) *kind = empty;
+    if (!*name) *name = empty;
     while (np < maxparts && (p = strtok(NULL, ":")) != NULL) {
         while (*p == ' ') p++;
         parts[np++] = p;
@@ -303,7 +307,10 @@ static void test_frame_vectors(void)
         long fn;
         size_t len;
         if (line[0] == '#' || line[0] == '\n') continue;
-        CHECK(split_line(line, &kind, &name, parts, 2) == 2, "frames.txt: malformed line");
+        if (split_line(line, &kind, &name, parts, 2) != 2) {
+            CHECK(0, "frames.txt: malformed line");
+            continue;
+        }
         fn = parse_hex(parts[0], fr, sizeof fr);
         CHECK(fn >= 2 && fr[fn - 1] == 0, "%s: frame must end in 0x00", name);
         if (fn < 2) continue;
@@ -382,8 +389,10 @@ static void test_stream_vectors(void)
         stream_result r[4];
         const int chunks[4] = {0, 1, 7, -1};
         if (line[0] == '#' || line[0] == '\n') continue;
-        CHECK(split_line(line, &kind, &name, parts, 2) == 2 && strcmp(kind, "stream") == 0,
-              "streams.txt: malformed line");
+        if (split_line(line, &kind, &name, parts, 2) != 2 || strcmp(kind, "stream") != 0) {
+            CHECK(0, "streams.txt: malformed line");
+            continue;
+        }
         sn = parse_hex(parts[0], s, sizeof s);
         CHECK(sn >= 0, "%s: bad hex", name);
         if (sn < 0) continue;

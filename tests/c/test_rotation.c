@@ -667,7 +667,6 @@ static void test_spline(void)
     }
     /* n = 7, non-uniform times, large motion */
     for (rep = 0; rep < 10; rep++) {
-        double maxdev = 0, bound = 0;
         times[0] = (R)urand();
         knots[0] = rand_quat();
         for (i = 1; i < N; i++) {
@@ -684,36 +683,33 @@ static void test_spline(void)
             /* a B-spline stays within the size of the knot-to-knot steps next to the knot */
             double dev = orient_quat_angle_between(orient_qspline_eval(&sp, times[i], NULL), knots[i]);
             double step = orient_quat_angle_between(knots[i - 1], knots[i]) + orient_quat_angle_between(knots[i], knots[i + 1]);
-            if (dev > maxdev) maxdev = dev;
-            if (step > bound) bound = step;
             CHECK_MSG(dev <= step / 2, "spline %g rad from knot %d (steps %g)", dev, i, step);
         }
-        (void)bound;
         /* omega = finite-difference derivative, and continuous across every knot */
         for (i = 0; i < N - 1; i++) {
             int j;
             for (j = 1; j <= 9; j++) {
                 double t = times[i] + ((double)times[i + 1] - times[i]) * j / 10.0, h = 1e-3, fd[3];
                 orient_vec3 w;
-                orient_quat q = orient_qspline_eval(&sp, (R)t, &w);
                 R ta = (R)(t - h), tb = (R)(t + h);
                 orient_quat qa = orient_qspline_eval(&sp, ta, NULL), qb = orient_qspline_eval(&sp, tb, NULL);
-                double wn = orient_vec3_norm(w), dt = (double)tb - (double)ta;
+                double wn, dt = (double)tb - (double)ta;
+                orient_qspline_eval(&sp, (R)t, &w);
+                wn = orient_vec3_norm(w);
                 dq_logdiff(qa, qb, fd);
                 fd[0] /= dt; fd[1] /= dt; fd[2] /= dt;
                 /* central difference: O(h^2) truncation plus rounding eps / h */
                 CHECK_MSG(vdist(w, fd) <= 1e-3 * (1 + wn) + 10 * (double)ORIENT_EPSILON / h,
                           "spline omega at %g: (%g %g %g) vs finite difference (%g %g %g)", t, (double)w.x,
                           (double)w.y, (double)w.z, fd[0], fd[1], fd[2]);
-                (void)q;
             }
         }
         for (i = 1; i < N - 1; i++) {
             double e = 1e-4 * (times[i + 1] - times[i - 1]);
             orient_vec3 wl, wr, wll, wrr;
-            orient_quat ql = orient_qspline_eval(&sp, (R)(times[i] - e), &wl);
-            orient_quat qr = orient_qspline_eval(&sp, (R)(times[i] + e), &wr);
             double dw;
+            orient_qspline_eval(&sp, (R)(times[i] - e), &wl);
+            orient_qspline_eval(&sp, (R)(times[i] + e), &wr);
             orient_qspline_eval(&sp, (R)(times[i] - 2 * e), &wll);
             orient_qspline_eval(&sp, (R)(times[i] + 2 * e), &wrr);
             dw = orient_vec3_norm(orient_vec3_sub(wr, wl));
@@ -722,17 +718,13 @@ static void test_spline(void)
             CHECK_MSG(dw <= 1e-2 * (1 + orient_vec3_norm(wl)), "omega jumps by %g at knot %d", dw, i);
             {
                 orient_vec3 sl = orient_vec3_sub(wl, wll), sr = orient_vec3_sub(wrr, wr);
-                orient_vec3 mid = orient_vec3_sub(wr, wl);
                 double accel_l = orient_vec3_norm(sl) / e, accel_r = orient_vec3_norm(sr) / e;
                 double jump = orient_vec3_norm(orient_vec3_sub(sr, sl)) / e;
                 CHECK_MSG(jump <= 1e-2 * (1 + accel_l + accel_r) +
                                       100 * (double)ORIENT_EPSILON * (1 + orient_vec3_norm(wl)) / e,
                           "angular acceleration jumps at knot %d: %g (%g, %g)", i, jump, accel_l, accel_r);
-                (void)mid;
             }
-            (void)ql; (void)qr;
         }
-        (void)maxdev;
     }
 }
 

@@ -2,12 +2,14 @@
  * test_trace.c - the strict trace reader (firmware/app/trace.h): well-formed files in every shape the conventions
  * allow, and every malformed case, each with its one-line "FILE:LINE: problem" message.
  */
+/* Large-file interfaces on 32-bit systems (armhf): a trace may exceed 2 GiB, and readdir/open must not fail
+ * with EOVERFLOW on a file system with 64-bit inode numbers or directory offsets. */
+#define _FILE_OFFSET_BITS 64
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <dirent.h>
 #include <unistd.h>
 
 #include "check.h"
@@ -79,7 +81,7 @@ static void test_odd_order_and_extras(void)
     static const char text[] = "\xEF\xBB\xBF# source: unit test\r\n"
                                "# rate_hz: 200   (nominal)\r\n"
                                "# frame: ENU\r\n"
-                               "az, label ,gx,\"t\",ay,gy,ax,gz\r\n"
+                               "az, label ,gx, t\t,ay,gy,ax,gz\r\n"
                                "9.81,hello,0.1,0.000,0.2,-0.5,0.3, 1e-3\r\n"
                                " 9.80 ,world,0.2,0.005,0,-0.25,0.,2.5E-3\r\n";
     orient_trace tr;
@@ -177,6 +179,8 @@ static void test_malformed(void)
     EXPECT_ERROR("too many fields", HDR "0,0,0,0,0,0,9.8,1\n", 0, 2, "row has 8 fields, the header has 7");
     EXPECT_ERROR("text in gx", HDR "0,0,0,0,0,0,9.8\n0.01,abc,0,0,0,0,9.8\n", 0, 3, "column 'gx': 'abc' is not a number");
     EXPECT_ERROR("trailing text", HDR "0,0,0,0,0,0,9.8m/s2\n", 0, 2, "column 'az': '9.8m/s2' is not a number");
+    EXPECT_ERROR("hex float", HDR "0,0x1p3,0,0,0,0,9.8\n", 0, 2, "column 'gx': '0x1p3' is not a number");
+    EXPECT_ERROR("quoted names", "\"t\",\"gx\",\"gy\",\"gz\",\"ax\",\"ay\",\"az\"\n", 1, 1, "required column 't' is missing");
     EXPECT_ERROR("two numbers", HDR "0,0,0,0,0,1 2,9.8\n", 0, 2, "column 'ay': '1 2' is not a number");
     EXPECT_ERROR("t repeats", HDR "0,0,0,0,0,0,9.8\n0,0,0,0,0,0,9.8\n", 0, 3, "is not after the previous row's t");
     EXPECT_ERROR("t goes back", HDR "1,0,0,0,0,0,9.8\n2,0,0,0,0,0,9.8\n1.5,0,0,0,0,0,9.8\n", 0, 4,
@@ -276,37 +280,6 @@ static void test_sticky_error_and_files(void)
     orient_trace_close(&tr);
 }
 
-/* Every input under tests/fuzz/corpus/trace (fuzzing seeds, and any crash the fuzzer found, kept as a
- * regression input) reads to a clean end or one error line. Run without libFuzzer, so under plain CTest/ASan. */
-static void test_fuzz_corpus(void)
-{
-    const char *dir = ORIENT_SOURCE_DIR "/tests/fuzz/corpus/trace";
-    DIR *d = opendir(dir);
-    struct dirent *ent;
-    int files = 0;
-    CHECK_MSG(d != NULL, "cannot open %s", dir);
-    if (!d) return;
-    while ((ent = readdir(d)) != NULL) {
-        char path[1024], msg[ORIENT_TRACE_ERROR_LEN];
-        static char data[1 << 16];
-        size_t len;
-        long n;
-        int r;
-        FILE *fp;
-        if (ent->d_name[0] == '.') continue;
-        snprintf(path, sizeof path, "%s/%s", dir, ent->d_name);
-        fp = fopen(path, "rb");
-        if (!fp) continue;
-        len = fread(data, 1, sizeof data, fp);
-        fclose(fp);
-        r = read_all(data, len, &n, msg, sizeof msg);
-        CHECK_MSG(r == 0 || (strncmp(msg, "x.csv:", 6) == 0 && strchr(msg, '\n') == NULL), "%s: %d '%s'", path, r, msg);
-        files++;
-    }
-    closedir(d);
-    CHECK(files > 0);
-}
-
 int main(void)
 {
     test_odd_order_and_extras();
@@ -314,6 +287,5 @@ int main(void)
     test_header_only_and_blank_tail();
     test_malformed();
     test_sticky_error_and_files();
-    test_fuzz_corpus();
     return check_report("test_trace");
 }

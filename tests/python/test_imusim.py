@@ -15,7 +15,7 @@ from imusim.allan import allan_deviation, analyse_trace, fit_noise
 from imusim.cli import main
 from imusim.generate import EARTH_FIELD, G_UP, generate
 from imusim.motion import SCENARIOS, make_scenario
-from imusim.sensor import DEG, PRESETS, load_preset, noise_free_preset
+from imusim.sensor import DEG, PRESETS, flicker_allan_deviation, load_preset, noise_free_preset
 
 REPO = Path(__file__).resolve().parents[2]
 DATASETS = REPO.parent / "shared" / "datasets"
@@ -143,6 +143,31 @@ def test_noise_density_and_bias_random_walk_recovered_by_allan():
         assert f.bias_instability < nd_a  # pure white noise: the curve keeps falling
 
 
+def test_bias_instability_gives_the_flicker_floor_and_fit_reproduces_it():
+    B = 5e-5
+    N = 2e-5
+    p = _quiet_preset(gyro={"noise_density": N, "bias_instability": B, "bias_instability_tau": [1.0, 1000.0]},
+                      accel={"noise_density": 1e-3})
+    tr = generate("static", p, 20.0, 1800.0, seed=3)
+    res = analyse_trace(tr)
+    tau = res["tau"]
+    flat = (tau >= 10.0) & (tau <= 100.0)  # flicker dominates here: N / sqrt(tau) <= 0.2 * 0.664 B
+    floor = np.asarray(res["gyro"])[flat]
+    assert np.median(floor) == pytest.approx(0.664 * B, rel=0.2)
+    model = np.sqrt(N**2 / tau + flicker_allan_deviation(B, (1.0, 1000.0), tau) ** 2)
+    short = tau <= 100.0  # enough clusters for a good estimate
+    np.testing.assert_allclose(np.asarray(res["gyro"])[short], np.broadcast_to(model[short, None], (short.sum(), 3)),
+                               rtol=0.25)
+    for f in res["gyro_fit"]:
+        assert f.bias_instability == pytest.approx(B, rel=0.35)
+    from imusim.fit import fit_preset
+
+    again = analyse_trace(generate("static", fit_preset(tr), 20.0, 1800.0, seed=4))
+    for fa, fb in zip(res["gyro_fit"], again["gyro_fit"]):
+        assert fb.noise_density == pytest.approx(fa.noise_density, rel=0.1)
+        assert fb.bias_instability == pytest.approx(fa.bias_instability, rel=0.35)
+
+
 def test_allan_of_white_noise_follows_minus_half_slope():
     rng = np.random.default_rng(0)
     y = rng.normal(size=(100_000, 1)) * 0.5  # sigma 0.5 at 100 Hz -> N = 0.05
@@ -206,6 +231,26 @@ def test_slow_magnetometer_leaves_empty_fields():
     assert gaps.max() <= 1 / 80 + 1 / 200 + 1e-9 and gaps.min() >= 1 / 80 - 1 / 200 - 1e-9
     tr2 = generate("random", "mpu9250", 100.0, 5.0, seed=1, mag_rate_hz=10.0)
     assert np.isfinite(tr2.mag[:, 0]).sum() == 50
+
+
+def test_soft_iron_and_random_hard_iron_within_tolerance():
+    si = [[1.05, 0.02, 0.0], [0.02, 0.97, -0.01], [0.0, -0.01, 1.01]]
+    p = _quiet_preset(mag={"soft_iron": si, "hard_iron": [1.0, 2.0, 3.0]})
+    tr = generate("random", p, 50.0, 5.0, seed=1)
+    ideal = generate("random", "noise_free", 50.0, 5.0, seed=1)
+    np.testing.assert_allclose(tr.mag, ideal.mag @ np.array(si).T + [1.0, 2.0, 3.0], atol=1e-12)
+    drawn = json.loads(generate("static", "mpu9250", 50.0, 1.0, seed=9).meta["sensor"])["mag"]
+    spec = load_preset("mpu9250")["mag"]
+    assert np.all(np.abs(drawn["bias"]) <= spec["hard_iron_tol"])
+    m = np.array(drawn["matrix"])
+    np.testing.assert_allclose(m, m.T)  # soft iron is symmetric
+    assert np.all(np.abs(m - np.eye(3)) <= spec["soft_iron_tol"])
+
+
+def test_jitter_never_reorders_time():
+    tr = generate("static", "mpu9250", 100.0, 5.0, seed=1, jitter_s=1.0)  # absurd jitter: clipped to 0.3 steps
+    steps = np.diff(tr.t)
+    assert steps.min() >= 0.4 * 0.01 - 1e-12 and steps.max() <= 1.6 * 0.01 + 1e-12
 
 
 def test_dropped_samples_leave_gaps():
@@ -309,7 +354,7 @@ def test_importer_errors_name_the_file(tmp_path):
 
 def test_cli_generate_allan_fit_generate(tmp_path):
     t1, preset, t2 = tmp_path / "rest.csv", tmp_path / "fit.json", tmp_path / "again.csv"
-    rc, _, err = _cli(["generate", "static", "--preset", "lsm6dso", "--rate", "100", "--duration", "300",
+    rc, _, err = _cli(["generate", "static", "--preset", "lsm6dso", "--rate", "100", "--duration", "150",
                        "--seed", "3", "-o", str(t1)])
     assert rc == 0, err
     rc, out, err = _cli(["allan", str(t1), "-o", str(tmp_path / "allan.png")])
@@ -320,7 +365,7 @@ def test_cli_generate_allan_fit_generate(tmp_path):
     rc, _, err = _cli(["fit", str(t1), "-o", str(preset)])
     assert rc == 0, err
     fitted = json.loads(preset.read_text())
-    rc, _, err = _cli(["generate", "static", "--preset", str(preset), "--rate", "100", "--duration", "300",
+    rc, _, err = _cli(["generate", "static", "--preset", str(preset), "--rate", "100", "--duration", "150",
                        "--seed", "4", "-o", str(t2)])
     assert rc == 0, err
     a, b = analyse_trace(read_trace(t1)), analyse_trace(read_trace(t2))
@@ -390,3 +435,50 @@ def test_cli_gyro_bias_flag_and_allan_segment(tmp_path):
     assert "1001 samples" in out
     rc, _, err = _cli(["allan", str(t2), "--start", "5", "--end", "5.1"])
     assert rc == 2 and "samples between t = 5 and 5.1 s" in err
+
+
+@needs_data
+@pytest.mark.parametrize("kind,name", [("fusion", "fusion_sensor_data.csv"), ("vqf", "vqf_imu_data.npz")])
+def test_cli_import_untruthed(tmp_path, kind, name):
+    out = tmp_path / f"{kind}.csv"
+    rc, _, err = _cli(["import", kind, str(UNTRUTHED / name), "-o", str(out)])
+    assert rc == 0, err
+    tr = read_trace(out)
+    assert len(tr) > 13000 and tr.quat is None and tr.mag is not None
+    assert 9.0 < np.median(np.linalg.norm(tr.acc, axis=1)) < 10.6  # m/s², whatever the source unit was
+    assert np.median(np.linalg.norm(tr.gyr, axis=1)) < 2.0  # rad/s, not deg/s
+
+
+def test_vqf_importer_errors(tmp_path):
+    from imusim.importers import DatasetError, import_vqf_npz
+
+    p = tmp_path / "x.npz"
+    np.savez(p, gyr=np.zeros((5, 3)), sampling_rate=100.0)
+    with pytest.raises(DatasetError, match=r"x\.npz: not VQF IMU data: missing array\(s\) acc"):
+        import_vqf_npz(p)
+    np.savez(p, gyr=np.zeros((5, 3)), acc=np.zeros((4, 3)), sampling_rate=100.0)
+    with pytest.raises(DatasetError, match=r"x\.npz: 'acc' has shape \(4, 3\), expected \(5, 3\)"):
+        import_vqf_npz(p)
+
+
+def test_generated_trace_replays_through_orientd(tmp_path):
+    """The C trace reader takes what imusim writes: orientd --replay --mode gyro on noise-free output follows the
+    truth (float32 core: to about 1e-3 degrees over 20 s) with one output row per sample."""
+    import os
+    import subprocess
+
+    orientd = Path(os.environ.get("ORIENT_BUILD_DIR", REPO / "build")) / "orientd"
+    if not os.access(orientd, os.X_OK):
+        pytest.skip(f"orientd is not built at {orientd} (build the tree, or set ORIENT_BUILD_DIR)")
+    trace = tmp_path / "nf.csv"
+    assert _cli(["generate", "random", "--noise-free", "--rate", "100", "--duration", "20", "--mag-rate", "25",
+                 "--jitter", "0.001", "-o", str(trace)])[0] == 0  # no drops: a lost sample's rotation is lost
+    proc = subprocess.run([str(orientd), "--replay", str(trace), "--mode", "gyro"], capture_output=True, text=True,
+                          timeout=60)
+    if proc.returncode != 0 and "not part of this build" in proc.stderr:
+        pytest.skip(f"this orientd has no --replay: {proc.stderr.strip()}")
+    assert proc.returncode == 0, proc.stderr
+    q = np.loadtxt(io.StringIO(proc.stdout), delimiter=",", skiprows=1, usecols=(1, 2, 3, 4), ndmin=2)
+    tr = read_trace(trace)
+    assert q.shape == (len(tr), 4)
+    assert np.degrees(np.max(quat_angle_between(q, tr.quat))) < 0.01

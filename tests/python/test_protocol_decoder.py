@@ -173,6 +173,11 @@ def test_stream_vectors_any_chunking_and_bulk():
 # --------------------------------------------------------------------------------------------------------------
 # Building and damaging streams
 
+def f32(v):
+    """Values as float32 carries them (None stays None)."""
+    return None if v is None else tuple(float(x) for x in np.float32(v))
+
+
 def _random_frames(rng, n: int, start_seq: int = 0):
     """n frames of mixed types, and each one's message decoded alone (checked against what was sent)."""
     enc = P.Encoder(start_seq)
@@ -193,13 +198,11 @@ def _random_frames(rng, n: int, start_seq: int = 0):
                 q = (1.0, 0.0, 0.0, 0.0)  # many zero bytes
             mode, flags = int(rng.integers(0, 3)), int(rng.integers(0, 128))
             frames.append(enc.orientation(t, q, e, b, s, mode=mode, flags=flags))
-            f32 = lambda v: None if v is None else tuple(float(x) for x in np.float32(v))  # noqa: E731
             sent.append(P.Orientation(seq, t, content, mode, flags, f32(q), f32(e), f32(b), f32(s)))
         elif r < 0.85:
             g, a = tuple(rng.normal(size=3)), tuple(rng.normal(size=3) * 9.8)
             m = tuple(rng.normal(size=3) * 40) if rng.random() < 0.3 else None
             frames.append(enc.sample(t, g, a, m))
-            f32 = lambda v: None if v is None else tuple(float(x) for x in np.float32(v))  # noqa: E731
             sent.append(P.Sample(seq, t, 3 | (4 if m else 0), f32(g), f32(a), f32(m)))
         elif r < 0.9:
             frames.append(enc.status(t, uptime_ms=t // 1000, samples=int(rng.integers(0, 1 << 31))))

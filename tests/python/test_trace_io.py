@@ -97,7 +97,7 @@ MALFORMED = [
     ("t,gx,gy,gz,ax,ay\n", r"x\.csv:1: header lacks required column\(s\) az"),
     ("t,gx,gx,gy,gz,ax,ay,az\n", r"x\.csv:1: column 'gx' appears twice"),
     (HEADER + ",mx,my\n", r"x\.csv:1: header has mx, my but not mz"),
-    ("# rate_hz: fast\n" + HEADER + "\n", r"x\.csv: metadata 'rate_hz: fast' is not a positive number"),
+    ("# rate_hz: fast\n" + HEADER + "\n", r"x\.csv:1: metadata 'rate_hz: fast' is not a positive number"),
     (HEADER + "\n" + ROW + "\n0.02,0,0,0,0,9.8\n", r"x\.csv:3: 6 fields, the header has 7"),
     (HEADER + "\n" + ROW + "\n0.02,0,abc,0,0,0,9.8\n", r"x\.csv:3: column 'gy': 'abc' is not a number"),
     (HEADER + "\n" + ROW + "\n0.01,0,0,0,0,0,9.8\n", r"x\.csv:3: t = 0.01 does not increase \(previous row t = 0.01\)"),
@@ -111,13 +111,23 @@ MALFORMED = [
     (HEADER + ",qw,qx,qy,qz\n" + ROW + ",1,0,0,0\n0.02,0,0,0,0,0,9.8,0.5,0,0,0\n",
      r"x\.csv:3: truth quaternion has norm 0.5, not 1"),
     (HEADER + ",moving\n" + ROW + ",1\n0.02,0,0,0,0,0,9.8,2\n", r"x\.csv:3: column 'moving': '2' is not 0 or 1"),
-    (HEADER + ",mx,my,mz\n" + ROW + ",1,2,3\n0.02,0,0,0,0,0,9.8,1,x,3\n", r"x\.csv:3: column 'my': 'x' is not a number"),
+    (HEADER + ",mx,my,mz\n" + ROW + ",1,2,3\n0.02,0,0,0,0,0,9.8,1,x,3\n",
+     r"x\.csv:3: column 'my': 'x' is not a number"),
 ]
 
 
 @pytest.mark.parametrize("text,message", MALFORMED, ids=[m[1][:40] for m in MALFORMED])
 def test_malformed_names_file_line_problem(text, message):
     with pytest.raises(TraceError, match=message):
+        _read_text(text)
+
+
+def test_the_earliest_bad_line_is_reported():
+    text = HEADER + "\n" + ROW + "\n0.02,0,0,0,0,0,9.8\n0.02,0,0,0,0,0,9.8\n0.04,inf,0,0,0,0,9.8\n"
+    with pytest.raises(TraceError, match=r"x\.csv:4: t = 0.02 does not increase"):
+        _read_text(text)
+    text = HEADER + "\n" + ROW + "\n0.02,inf,0,0,0,0,9.8\n0.01,0,0,0,0,0,9.8\n"
+    with pytest.raises(TraceError, match=r"x\.csv:3: column 'gx': infinite value"):
         _read_text(text)
 
 
@@ -143,6 +153,10 @@ def test_writer_refuses_inf_and_unsorted_time(tmp_path):
     tr = _random_trace(n=10)
     tr.gyr[3, 1] = math.inf
     with pytest.raises(ValueError, match="trace.gyr row 3 is infinite"):
+        write_trace(tmp_path / "c.csv", tr)
+    tr = _random_trace(n=10)
+    tr.quat[2, 1] = np.nan
+    with pytest.raises(ValueError, match="trace.quat row 2 is partly NaN"):
         write_trace(tmp_path / "c.csv", tr)
     tr = _random_trace(n=10)
     tr.t[4] = tr.t[3]

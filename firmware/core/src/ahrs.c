@@ -23,14 +23,16 @@
 const orient_ahrs_settings orient_ahrs_default_settings = {
     .integrator = ORIENT_INTEGRATOR_EXP,
     .max_gap = 0.1,
-    .tau_acc = OR_R(2.25),
+    .tau_acc = OR_R(2.5),
     .tau_mag = OR_R(25.0),
     .acc_reject = OR_R(100.0), /* effectively off: averaging in frame I needs the accelerations to cancel */
     .gravity = OR_R(9.81),
     .bias_clip = OR_R(0.06), /* 3.4 deg/s */
-    .tau_bias_rest = OR_R(3.0),
-    .tau_bias_motion = OR_R(100.0),
-    .bias_motion_max_acc = OR_R(0.3),
+    .tau_bias_rest = OR_R(10.0),
+    .tau_bias_motion = OR_R(2.0),
+    .bias_decim = 4,
+    .bias_motion_noise = OR_R(0.02),
+    .tau_bias_var = OR_R(1.0),
     .tau_bias_mag = OR_R(0.0),
     .rest_tau = OR_R(0.1),
     .rest_th_gyr = OR_R(0.08),
@@ -48,9 +50,11 @@ const orient_ahrs_settings orient_ahrs_default_settings = {
     .mag_period = OR_R(0.02), /* use the magnetometer at 50 Hz at most */
     .tau_hi = OR_R(200.0),
     .hi_pair_t = OR_R(0.05),
-    .hi_min_info = OR_R(1.0),
+    .hi_min_info = OR_R(0.3),
     .hi_max = OR_R(100.0),
-    .hi_min = OR_R(12.0),
+    .hi_min = OR_R(3.0),
+    .mag_delay_comp = false,
+    .latency = OR_R(0.0),
     .gyr_noise = OR_R(0.00017), /* 0.01 deg/s/sqrt(Hz) */
     .acc_dir_noise = OR_R(0.005),
     .mag_dir_noise = OR_R(0.02),
@@ -79,7 +83,11 @@ static void reset_orientation(orient_ahrs *e)
     e->prev_dtheta = orient_vec3_make(0, 0, 0);
     e->acc_lp = orient_vec3_make(0, 0, 0);
     e->acc_lp1 = orient_vec3_make(0, 0, 0);
-    e->acc_dev_lp = 0;
+    e->bm_init = false;
+    e->bm_var = 0;
+    e->bm_count = 0;
+    e->bm_dt = 0;
+    e->bm_c[0] = e->bm_c[1] = 0;
     e->acc_n = 0;
     e->mag_n = 0;
     e->mag_warm_done = false;
@@ -96,6 +104,7 @@ void orient_ahrs_init(orient_ahrs *ahrs, const orient_ahrs_settings *settings, o
     e->flags = 0;
     e->t_last = 0.0;
     e->have_t = false;
+    e->last_w = orient_vec3_make(0, 0, 0);
     reset_orientation(e);
     e->rest_gyr_lp = orient_vec3_make(0, 0, 0);
     e->rest_acc_lp = orient_vec3_make(0, 0, 0);
@@ -115,10 +124,14 @@ void orient_ahrs_init(orient_ahrs *ahrs, const orient_ahrs_settings *settings, o
     e->mag_have_ref = false;
     e->mag_t_last = 0.0;
     e->hi = orient_vec3_make(0, 0, 0);
-    for (int i = 0; i < 6; i++) {
+    for (int i = 0; i < 10; i++) {
         e->hi_A[i] = 0;
     }
-    e->hi_y = orient_vec3_make(0, 0, 0);
+    for (int i = 0; i < 4; i++) {
+        e->hi_y[i] = 0;
+    }
+    e->hi_ref_u = orient_vec3_make(0, 0, 0);
+    e->hi_delay = 0;
     e->hi_ref_p = orient_vec3_make(0, 0, 0);
     e->hi_ref_g = orient_quat_identity();
     e->hi_ref_t = 0.0;
@@ -238,6 +251,73 @@ static void integrate(orient_ahrs *e, orient_vec3 w, orient_real dt)
     e->prev_dtheta = th;
 }
 
+/*
+ * In-motion gyro bias estimation from the inclination corrections (VQF's idea, Laidig & Seel 2023, section 3.3,
+ * with a scalar least-mean-squares gain instead of its 3x3 Kalman filter). A bias error d drifts the 6D frame
+ * at R d (R: body -> earth); the correction that the accelerometer keeps applying is that drift seen through
+ * the same low-pass as the accelerometer: c/T = -LP(R (b - b_est)). So y = -c/T + LP(R b_est) = LP(R) b, a
+ * linear measurement of b in its horizontal (x, y) rows. Run every bias_decim samples on the summed
+ * corrections (the low-pass spans seconds; this keeps the cost per sample low).
+ */
+static void motion_bias_update(orient_ahrs *e, orient_quat c, orient_real dt)
+{
+    const orient_ahrs_settings *s = &e->s;
+    e->bm_c[0] += 2 * c.x;
+    e->bm_c[1] += 2 * c.y;
+    e->bm_dt += dt;
+    if (++e->bm_count < s->bias_decim) {
+        return;
+    }
+    orient_real T = e->bm_dt, cx = e->bm_c[0], cy = e->bm_c[1];
+    e->bm_count = 0;
+    e->bm_dt = 0;
+    e->bm_c[0] = e->bm_c[1] = 0;
+    if (!(T > OR_R(0.0))) {
+        return;
+    }
+    orient_quat q = orient_quat_mul(e->a, e->g);
+    orient_real r[8]; /* rows x and y of R, then R b_est (x, y) */
+    orient_real xx = q.x * q.x, yy = q.y * q.y, zz = q.z * q.z;
+    r[0] = 1 - 2 * (yy + zz);
+    r[1] = 2 * (q.x * q.y - q.w * q.z);
+    r[2] = 2 * (q.x * q.z + q.w * q.y);
+    r[3] = 2 * (q.x * q.y + q.w * q.z);
+    r[4] = 1 - 2 * (xx + zz);
+    r[5] = 2 * (q.y * q.z - q.w * q.x);
+    orient_vec3 b = e->bias;
+    r[6] = r[0] * b.x + r[1] * b.y + r[2] * b.z;
+    r[7] = r[3] * b.x + r[4] * b.y + r[5] * b.z;
+    orient_real k = gain(T, s->tau_acc);
+    if (!e->bm_init) {
+        for (int i = 0; i < 8; i++) {
+            e->bm_lp1[i] = e->bm_lp[i] = r[i];
+        }
+        e->bm_init = true;
+    }
+    for (int i = 0; i < 8; i++) { /* the accelerometer's cascade, so that both sides see the same lag */
+        e->bm_lp1[i] += k * (r[i] - e->bm_lp1[i]);
+        e->bm_lp[i] += k * (e->bm_lp1[i] - e->bm_lp[i]);
+    }
+    if (e->rest) {
+        return; /* the rest estimator is better while still */
+    }
+    const orient_real *L = e->bm_lp;
+    orient_real lim = s->bias_clip;
+    orient_real ex = clampr(-cx / T + L[6] - (L[0] * b.x + L[1] * b.y + L[2] * b.z), lim);
+    orient_real ey = clampr(-cy / T + L[7] - (L[3] * b.x + L[4] * b.y + L[5] * b.z), lim);
+    /* gain scaled down while the disagreement is large and erratic (translation: the corrections follow the
+     * low-passed linear acceleration, not the gyro) - a scalar stand-in for a Kalman gain with measured noise */
+    orient_real e2 = (ex * ex + ey * ey) / 2;
+    e->bm_var += gain(T, s->tau_bias_var) * (e2 - e->bm_var);
+    orient_real n0 = s->bias_motion_noise * s->bias_motion_noise;
+    orient_real mu = T / s->tau_bias_motion * n0 / (n0 + e->bm_var);
+    e->bias.x = clampr(b.x + mu * (L[0] * ex + L[3] * ey), lim);
+    e->bias.y = clampr(b.y + mu * (L[1] * ex + L[4] * ey), lim);
+    e->bias.z = clampr(b.z + mu * (L[2] * ex + L[5] * ey), lim);
+    orient_real rb = s->acc_dir_noise / s->tau_acc;
+    e->bias_var += mu * (rb * rb - e->bias_var);
+}
+
 static void acc_update(orient_ahrs *e, orient_vec3 acc, orient_real dt)
 {
     const orient_ahrs_settings *s = &e->s;
@@ -248,7 +328,8 @@ static void acc_update(orient_ahrs *e, orient_vec3 acc, orient_real dt)
     }
     /* low-pass in frame I; 1/n gain until tau_acc worth of samples have been averaged (fast start) */
     orient_vec3 ai = orient_quat_rotate(e->g, acc);
-    orient_real k = gain(dt, s->tau_acc);
+    orient_real tau = s->tau_acc;
+    orient_real k = gain(dt, tau);
     e->acc_n += OR_R(1.0);
     if (k < OR_R(1.0) / e->acc_n) {
         k = OR_R(1.0) / e->acc_n;
@@ -273,18 +354,8 @@ static void acc_update(orient_ahrs *e, orient_vec3 acc, orient_real dt)
     }
     e->a = orient_quat_normalize(orient_quat_mul(c, e->a));
 
-    /* how far the recent accelerometer norms were from gravity: translation makes the corrections unfit for
-     * the bias loop (they follow the low-passed linear acceleration, not gyro drift) */
-    orient_real dev = orient_fabs(n - s->gravity);
-    e->acc_dev_lp += k * (dev - e->acc_dev_lp);
-    orient_real full = OR_R(1.0) / gain(dt, s->tau_acc);
-    if (e->acc_n >= full * OR_R(0.999) && !e->rest && s->tau_bias_motion > OR_R(0.0) &&
-        e->acc_dev_lp < s->bias_motion_max_acc) {
-        orient_quat q6 = orient_quat_mul(e->a, e->g);
-        bias_feedback(e, q6, orient_vec3_make(2 * c.x, 2 * c.y, 0), dt, s->tau_bias_motion);
-        orient_real rb = s->acc_dir_noise / s->tau_acc;
-        orient_real kb = dt / s->tau_bias_motion;
-        e->bias_var += kb * (rb * rb - e->bias_var);
+    if (s->tau_bias_motion > OR_R(0.0) && e->acc_n >= OR_R(0.999) / k) {
+        motion_bias_update(e, c, dt);
     }
     /* inclination variance: the filtered direction's noise plus what the gyro adds meanwhile */
     e->var_incl += k * (s->acc_dir_noise * s->acc_dir_noise - e->var_incl);
@@ -315,8 +386,12 @@ static void hard_iron_update(orient_ahrs *e, orient_vec3 mag, double t)
 {
     const orient_ahrs_settings *s = &e->s;
     orient_vec3 p = orient_quat_rotate(e->g, mag);
+    /* u: what a delay of the magnetometer against the gyro adds to p per second of delay; m(t - tau) ~
+     * m + tau w x m, so the delay joins b as a fourth unknown and cannot masquerade as a hard iron */
+    orient_vec3 u = orient_quat_rotate(e->g, orient_vec3_cross(e->last_w, mag));
     if (!e->hi_have_ref) {
         e->hi_ref_p = p;
+        e->hi_ref_u = u;
         e->hi_ref_g = e->g;
         e->hi_ref_t = t;
         e->hi_have_ref = true;
@@ -332,40 +407,76 @@ static void hard_iron_update(orient_ahrs *e, orient_vec3 mag, double t)
     for (int i = 0; i < 9; i++) {
         d[i] -= r1[i];
     }
-    orient_vec3 dp = orient_vec3_sub(p, e->hi_ref_p);
+    orient_vec3 dp = orient_vec3_sub(p, e->hi_ref_p), du = orient_vec3_sub(u, e->hi_ref_u);
     e->hi_ref_p = p;
+    e->hi_ref_u = u;
     e->hi_ref_g = e->g;
     e->hi_ref_t = t;
     if (span > OR_R(4.0) * s->hi_pair_t) {
         return; /* too long apart (gap, missing magnetometer): frame I may have drifted */
     }
     orient_real lam = OR_R(1.0) - gain(span, s->tau_hi);
-    orient_real *A = e->hi_A;
-    /* A = lam A + D^T D, y = lam y + D^T dp */
-    A[0] = lam * A[0] + d[0] * d[0] + d[3] * d[3] + d[6] * d[6];
-    A[1] = lam * A[1] + d[0] * d[1] + d[3] * d[4] + d[6] * d[7];
-    A[2] = lam * A[2] + d[0] * d[2] + d[3] * d[5] + d[6] * d[8];
-    A[3] = lam * A[3] + d[1] * d[1] + d[4] * d[4] + d[7] * d[7];
-    A[4] = lam * A[4] + d[1] * d[2] + d[4] * d[5] + d[7] * d[8];
-    A[5] = lam * A[5] + d[2] * d[2] + d[5] * d[5] + d[8] * d[8];
-    e->hi_y.x = lam * e->hi_y.x + d[0] * dp.x + d[3] * dp.y + d[6] * dp.z;
-    e->hi_y.y = lam * e->hi_y.y + d[1] * dp.x + d[4] * dp.y + d[7] * dp.z;
-    e->hi_y.z = lam * e->hi_y.z + d[2] * dp.x + d[5] * dp.y + d[8] * dp.z;
-    /* solve by the adjugate; accept only a well excited system (det / cofactor-trace bounds the smallest
-     * eigenvalue from below within a factor of 3) */
-    orient_real c0 = A[3] * A[5] - A[4] * A[4], c1 = A[2] * A[4] - A[1] * A[5], c2 = A[1] * A[4] - A[2] * A[3];
-    orient_real c3 = A[0] * A[5] - A[2] * A[2], c4 = A[1] * A[2] - A[0] * A[4], c5 = A[0] * A[3] - A[1] * A[1];
-    orient_real det = A[0] * c0 + A[1] * c1 + A[2] * c2;
-    orient_real ctr = c0 + c3 + c5;
-    if (!(ctr > OR_R(0.0)) || !(det > s->hi_min_info * ctr)) {
-        return;
+    /* unknowns x = (delay, bx, by, bz); row j of the model: dp_j = du_j delay + D_j b */
+    const orient_real dpv[3] = {dp.x, dp.y, dp.z}, duv[3] = {du.x, du.y, du.z};
+    orient_real *A = e->hi_A; /* packed symmetric 4x4, row-major upper triangle: 00 01 02 03 11 12 13 22 23 33 */
+    orient_real *y = e->hi_y;
+    for (int i = 0; i < 10; i++) {
+        A[i] *= lam;
     }
-    orient_vec3 y = e->hi_y;
-    orient_vec3 b = orient_vec3_make((c0 * y.x + c1 * y.y + c2 * y.z) / det, (c1 * y.x + c3 * y.y + c4 * y.z) / det,
-                                     (c2 * y.x + c4 * y.y + c5 * y.z) / det);
-    orient_real nb = orient_vec3_norm(b);
+    for (int i = 0; i < 4; i++) {
+        y[i] *= lam;
+    }
+    for (int j = 0; j < 3; j++) {
+        const orient_real r[4] = {duv[j], d[3 * j], d[3 * j + 1], d[3 * j + 2]};
+        int k = 0;
+        for (int m = 0; m < 4; m++) {
+            for (int n = m; n < 4; n++) {
+                A[k++] += r[m] * r[n];
+            }
+            y[m] += r[m] * dpv[j];
+        }
+    }
+    /* Cholesky solve; each b pivot must show enough rotation about every axis (excitation) */
+    orient_real L[4][4], z[4];
+    int k = 0;
+    for (int m = 0; m < 4; m++) {
+        for (int n = m; n < 4; n++) {
+            L[n][m] = A[k++];
+        }
+    }
+    for (int m = 0; m < 4; m++) {
+        for (int q = 0; q < m; q++) {
+            L[m][m] -= L[m][q] * L[m][q];
+        }
+        if (!(L[m][m] > (m == 0 ? ORIENT_EPSILON : s->hi_min_info))) {
+            return;
+        }
+        L[m][m] = orient_sqrt(L[m][m]);
+        for (int n = m + 1; n < 4; n++) {
+            for (int q = 0; q < m; q++) {
+                L[n][m] -= L[n][q] * L[m][q];
+            }
+            L[n][m] /= L[m][m];
+        }
+    }
+    for (int m = 0; m < 4; m++) {
+        z[m] = y[m];
+        for (int q = 0; q < m; q++) {
+            z[m] -= L[m][q] * z[q];
+        }
+        z[m] /= L[m][m];
+    }
+    for (int m = 3; m >= 0; m--) {
+        for (int q = m + 1; q < 4; q++) {
+            z[m] -= L[q][m] * z[q];
+        }
+        z[m] /= L[m][m];
+    }
+    orient_vec3 bb = orient_vec3_make(z[1], z[2], z[3]);
+    orient_real nb = orient_vec3_norm(bb);
     if (nb <= s->hi_max) {
-        e->hi = nb >= s->hi_min ? b : orient_vec3_make(0, 0, 0);
+        e->hi = nb >= s->hi_min ? bb : orient_vec3_make(0, 0, 0);
+        e->hi_delay = z[0];
     }
 }
 
@@ -386,6 +497,11 @@ static void mag_update(orient_ahrs *e, orient_vec3 mag, double t, orient_real dt
     e->mag_t_last = t;
     if (s->tau_hi > OR_R(0.0)) {
         hard_iron_update(e, mag, t);
+        /* undo the estimated delay (m(t) = m_meas - delay w x m) where it is plausible, then the hard iron */
+        orient_real dl = e->hi_delay;
+        if (s->mag_delay_comp && dl > OR_R(0.0) && dl < OR_R(0.05)) {
+            mag = orient_vec3_add(mag, orient_vec3_scale(orient_vec3_cross(e->last_w, mag), dl));
+        }
         mag = orient_vec3_sub(mag, e->hi);
     }
     orient_quat q6 = orient_quat_mul(e->a, e->g);
@@ -521,6 +637,7 @@ uint32_t orient_ahrs_update(orient_ahrs *ahrs, double t, orient_vec3 gyr, const 
     e->have_t = true;
 
     if (e->mode == ORIENT_MODE_GYRO) {
+        e->last_w = orient_vec3_sub(gyr, e->bias);
         if (!first && !gap) {
             integrate(e, orient_vec3_sub(gyr, e->bias), dt);
         }
@@ -531,6 +648,7 @@ uint32_t orient_ahrs_update(orient_ahrs *ahrs, double t, orient_vec3 gyr, const 
         return e->flags;
     }
 
+    e->last_w = orient_vec3_sub(gyr, e->bias);
     if (!first) {
         rest_update(e, gyr, acc, dt);
         if (!gap) {
@@ -566,6 +684,10 @@ orient_quat orient_ahrs_quat(const orient_ahrs *ahrs)
     orient_quat q = orient_quat_mul(ahrs->a, ahrs->g);
     if (ahrs->mode == ORIENT_MODE_9D) {
         q = orient_quat_mul(ahrs->h, q);
+    }
+    if (ahrs->s.latency > OR_R(0.0)) {
+        /* predict the output over the sensor's delay with the latest rate (the state itself is not changed) */
+        q = orient_quat_mul(q, orient_quat_exp(orient_vec3_scale(ahrs->last_w, ahrs->s.latency)));
     }
     return orient_quat_normalize(q);
 }

@@ -25,7 +25,7 @@ orient_quat orient_quat_nlerp(orient_quat a, orient_quat b, orient_real t)
 orient_quat orient_quat_slerp(orient_quat a, orient_quat b, orient_real t)
 {
     orient_quat d, s;
-    orient_real phi, sphi, ka, kb;
+    orient_real phi, sphi, ka, kb, nd, ns;
     if (!isfinite(t)) return orient_quat_identity();
     a = orient_quat_normalize(a);
     b = orient_quat_normalize(b);
@@ -34,11 +34,13 @@ orient_quat orient_quat_slerp(orient_quat a, orient_quat b, orient_real t)
      * unlike acos(a.b) near 0. */
     d = orient_quat_make(a.w - b.w, a.x - b.x, a.y - b.y, a.z - b.z);
     s = orient_quat_make(a.w + b.w, a.x + b.x, a.y + b.y, a.z + b.z);
-    phi = 2 * orient_atan2(orient_quat_norm(d), orient_quat_norm(s));
+    nd = orient_quat_norm(d); /* 2 sin(phi / 2) */
+    ns = orient_quat_norm(s); /* 2 cos(phi / 2) */
+    phi = 2 * orient_atan2(nd, ns);
     /* Nearly parallel: sin(phi) -> 0 makes the weights 0/0. nlerp deviates from the geodesic by at most
      * phi^3 / 60 rad, far below eps for phi < sqrt(eps). */
     if (phi < ORIENT_SQRT_EPSILON) return orient_quat_nlerp(a, b, t);
-    sphi = orient_sin(phi);
+    sphi = OR_R(0.5) * nd * ns; /* sin(phi), without another sin() */
     ka = orient_sin((1 - t) * phi) / sphi;
     kb = orient_sin(t * phi) / sphi;
     return orient_quat_normalize(orient_quat_make(ka * a.w + kb * b.w, ka * a.x + kb * b.x,

@@ -10,38 +10,13 @@
 #include "orient/quat.h"
 #include "orient/vec3.h"
 
-orient_quat orient_quat_make(orient_real w, orient_real x, orient_real y, orient_real z)
-{
-    orient_quat q;
-    q.w = w;
-    q.x = x;
-    q.y = y;
-    q.z = z;
-    return q;
-}
-
-orient_quat orient_quat_identity(void)
-{
-    return orient_quat_make(1, 0, 0, 0);
-}
-
-orient_quat orient_quat_mul(orient_quat a, orient_quat b)
-{
-    return orient_quat_make(a.w * b.w - a.x * b.x - a.y * b.y - a.z * b.z,
-                            a.w * b.x + a.x * b.w + a.y * b.z - a.z * b.y,
-                            a.w * b.y - a.x * b.z + a.y * b.w + a.z * b.x,
-                            a.w * b.z + a.x * b.y - a.y * b.x + a.z * b.w);
-}
-
-orient_quat orient_quat_conj(orient_quat q)
-{
-    return orient_quat_make(q.w, -q.x, -q.y, -q.z);
-}
-
-orient_real orient_quat_dot(orient_quat a, orient_quat b)
-{
-    return a.w * b.w + a.x * b.x + a.y * b.y + a.z * b.z;
-}
+/* The external definitions of the inline functions in quat.h (C99 6.7.4). */
+extern inline orient_quat orient_quat_make(orient_real w, orient_real x, orient_real y, orient_real z);
+extern inline orient_quat orient_quat_identity(void);
+extern inline orient_quat orient_quat_mul(orient_quat a, orient_quat b);
+extern inline orient_quat orient_quat_conj(orient_quat q);
+extern inline orient_real orient_quat_dot(orient_quat a, orient_quat b);
+extern inline orient_vec3 orient_quat_rotate(orient_quat q, orient_vec3 v);
 
 orient_real orient_quat_norm(orient_quat q)
 {
@@ -88,7 +63,10 @@ orient_quat orient_quat_inv(orient_quat q)
 
 orient_quat orient_quat_normalize(orient_quat q)
 {
-    orient_real m = quat_maxabs(q);
+    orient_real m, n2 = orient_quat_dot(q, q);
+    /* Fast path: |q|^2 comfortably inside the normal range (NaN fails the test). */
+    if (n2 > ORIENT_EPSILON && n2 < 1 / ORIENT_EPSILON) return quat_scale(q, 1 / orient_sqrt(n2));
+    m = quat_maxabs(q);
     if (!(m > 0)) return orient_quat_identity();
     q = quat_div(q, m);
     return quat_scale(q, 1 / orient_sqrt(orient_quat_dot(q, q)));
@@ -108,14 +86,6 @@ orient_quat orient_quat_canonical(orient_quat q)
         flip = q.z < 0;
     }
     return flip ? quat_scale(q, -1) : q;
-}
-
-orient_vec3 orient_quat_rotate(orient_quat q, orient_vec3 v)
-{
-    /* v' = v + w t + u x t with t = 2 u x v: 15 multiplications instead of two full products. */
-    orient_vec3 u = orient_vec3_make(q.x, q.y, q.z);
-    orient_vec3 t = orient_vec3_scale(orient_vec3_cross(u, v), 2);
-    return orient_vec3_add(orient_vec3_add(v, orient_vec3_scale(t, q.w)), orient_vec3_cross(u, t));
 }
 
 orient_real orient_quat_angle_between(orient_quat a, orient_quat b)

@@ -2,39 +2,13 @@
 #include <math.h>
 #include "orient/vec3.h"
 
-orient_vec3 orient_vec3_make(orient_real x, orient_real y, orient_real z)
-{
-    orient_vec3 v;
-    v.x = x;
-    v.y = y;
-    v.z = z;
-    return v;
-}
-
-orient_vec3 orient_vec3_add(orient_vec3 a, orient_vec3 b)
-{
-    return orient_vec3_make(a.x + b.x, a.y + b.y, a.z + b.z);
-}
-
-orient_vec3 orient_vec3_sub(orient_vec3 a, orient_vec3 b)
-{
-    return orient_vec3_make(a.x - b.x, a.y - b.y, a.z - b.z);
-}
-
-orient_vec3 orient_vec3_scale(orient_vec3 a, orient_real s)
-{
-    return orient_vec3_make(a.x * s, a.y * s, a.z * s);
-}
-
-orient_real orient_vec3_dot(orient_vec3 a, orient_vec3 b)
-{
-    return a.x * b.x + a.y * b.y + a.z * b.z;
-}
-
-orient_vec3 orient_vec3_cross(orient_vec3 a, orient_vec3 b)
-{
-    return orient_vec3_make(a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x);
-}
+/* The external definitions of the inline functions in vec3.h (C99 6.7.4). */
+extern inline orient_vec3 orient_vec3_make(orient_real x, orient_real y, orient_real z);
+extern inline orient_vec3 orient_vec3_add(orient_vec3 a, orient_vec3 b);
+extern inline orient_vec3 orient_vec3_sub(orient_vec3 a, orient_vec3 b);
+extern inline orient_vec3 orient_vec3_scale(orient_vec3 a, orient_real s);
+extern inline orient_real orient_vec3_dot(orient_vec3 a, orient_vec3 b);
+extern inline orient_vec3 orient_vec3_cross(orient_vec3 a, orient_vec3 b);
 
 orient_real orient_vec3_norm(orient_vec3 a)
 {
@@ -43,10 +17,12 @@ orient_real orient_vec3_norm(orient_vec3 a)
 
 orient_vec3 orient_vec3_normalize(orient_vec3 a)
 {
-    /* Scale by the largest component first so that neither tiny (subnormal squares) nor huge (overflowing
-     * squares) but finite vectors lose their direction. */
-    orient_real m = orient_fabs(a.x);
-    orient_real n;
+    orient_real m, n, n2 = orient_vec3_dot(a, a);
+    /* Fast path: |a|^2 comfortably inside the normal range (NaN fails the test). */
+    if (n2 > ORIENT_EPSILON && n2 < 1 / ORIENT_EPSILON) return orient_vec3_scale(a, 1 / orient_sqrt(n2));
+    /* Otherwise scale by the largest component first so that neither tiny (subnormal squares) nor huge
+     * (overflowing squares) but finite vectors lose their direction. */
+    m = orient_fabs(a.x);
     if (orient_fabs(a.y) > m) m = orient_fabs(a.y);
     if (orient_fabs(a.z) > m) m = orient_fabs(a.z);
     if (!(m > 0) || !isfinite(a.x) || !isfinite(a.y) || !isfinite(a.z)) return orient_vec3_make(0, 0, 0);

@@ -158,6 +158,20 @@ def _size(v: str) -> tuple:
 
 def main(argv: Optional[List[str]] = None) -> int:
     args = build_parser().parse_args(argv)
+    try:
+        return _run(args)
+    except BrokenPipeError:
+        # stdout closed early (orient listen | head): not an error; keep Python from complaining at exit.
+        try:
+            import os
+
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        except OSError:
+            pass
+        return 0
+
+
+def _run(args) -> int:
     cmd = args.command
     if cmd == "ports":
         from orient.link import LinkError, list_ports

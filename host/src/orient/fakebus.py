@@ -86,7 +86,8 @@ class FakeMPU9250(Device):
 
     def _reset(self) -> None:
         self.regs[:] = bytes(256)
-        self.regs[self.PWR_MGMT_1] = 0x01 if self.who != 0x68 else 0x40  # reset values (RM register 107; the MPU-6050 starts asleep)
+        # Reset values (RM register 107 PWR_MGMT_1; the MPU-6050 starts asleep).
+        self.regs[self.PWR_MGMT_1] = 0x01 if self.who != 0x68 else 0x40
         self.regs[self.WHO_AM_I] = self.who
         self.sleeping = self.who == 0x68
         self.t_on = self.bus.t
@@ -94,7 +95,8 @@ class FakeMPU9250(Device):
         self.data_k = -1        # sample index latched in the output registers
 
     def rate_hz(self) -> float:
-        # RM register 25 (SMPLRT_DIV): SAMPLE_RATE = Internal_Sample_Rate / (1 + SMPLRT_DIV), internal 1 kHz when DLPF_CFG is 1..6.
+        # RM register 25 (SMPLRT_DIV): SAMPLE_RATE = Internal_Sample_Rate / (1 + SMPLRT_DIV), the internal rate
+        # being 1 kHz when DLPF_CFG is 1..6 (else 8 kHz).
         dlpf = self.regs[self.CONFIG] & 0x07
         internal = 1000.0 if 1 <= dlpf <= 6 else 8000.0
         return internal / (1 + self.regs[self.SMPLRT_DIV])
@@ -189,8 +191,9 @@ class FakeAK8963(Device):
                 # The magnetometer sample time in MPU samples: the source row at the same instant.
                 mpu_k = max(0, int(math.floor((self.bus.t - self.mpu.t_on) * self.mpu.rate_hz())))
                 _, _, mag = self.source.at(mpu_k)
-                # AK8963 axes relative to the accelerometer's (PS-MPU-9250A-01, orientation of axes figure): x_m = y_a, y_m = x_a,
-                # z_m = -z_a. Counts: 0.15 uT/LSB in 16-bit mode (datasheet, CNTL1 BIT), divided by the ASA factor.
+                # AK8963 axes relative to the accelerometer's (PS-MPU-9250A-01, orientation of axes figure):
+                # x_m = y_a, y_m = x_a, z_m = -z_a. Counts: 0.15 uT/LSB in 16-bit mode (datasheet, CNTL1 BIT),
+                # divided by the ASA factor.
                 m_ak = (mag[1], mag[0], -mag[2])
                 bit16 = bool(self.regs[self.CNTL1] & 0x10)
                 lsb = 0.15 if bit16 else 0.6
@@ -256,8 +259,8 @@ class FakeLSM6DSO(Device):
                 # FS_XL (CTRL1_XL bits 3:2): 00 +-2 g, 01 +-16 g, 10 +-4 g, 11 +-8 g; 0.061/0.488/0.122/0.244 mg/LSB.
                 fs_a = (self.regs[self.CTRL1_XL] >> 2) & 3
                 mg = (0.061, 0.488, 0.122, 0.244)[fs_a]
-                vals = [_i16(math.degrees(w) * 1000.0 / mdps) for w in gyr] + [_i16(a / G * 1000.0 / mg)
-                                                                                for a in acc]
+                vals = [_i16(math.degrees(w) * 1000.0 / mdps) for w in gyr]
+                vals += [_i16(a / G * 1000.0 / mg) for a in acc]
                 out = []
                 for v in vals:
                     out += _le(v)  # low byte first (DS12140, OUTX_L_G (22h) .. OUTZ_H_A (2Dh))

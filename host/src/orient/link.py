@@ -55,10 +55,9 @@ class SerialLink(Link):
             self.port = port
             return
         try:
-            import serial  # noqa: F401  (lazy: pyserial is needed only for ports)
+            import serial  # lazy: pyserial is needed only for ports
         except ImportError:
             raise LinkError(f"{spec}: pyserial is not installed (pip install pyserial)") from None
-        import serial
 
         try:
             self.port = serial.serial_for_url(spec, baudrate=baud, timeout=timeout, exclusive=None)

@@ -35,10 +35,17 @@ def run_listen(link: Link, duration: Optional[float] = None, count: Optional[int
     tty = out.isatty() if tty is None else tty
     s = Session(link)
     t0 = time.monotonic()
-    last_draw = last_status = t0
+    last_status = t0
+    last_draw = t0 - 1.0
     latest: Optional[Orientation] = None
     n = 0
     reason = "done"
+
+    def draw() -> None:
+        r, p, y = _rpy_deg(latest)
+        q = latest.q
+        print(f"\r\033[Kt {latest.t:10.3f} s  q {q[0]:+.4f} {q[1]:+.4f} {q[2]:+.4f} {q[3]:+.4f}  "
+              f"roll {r:+7.2f} pitch {p:+7.2f} yaw {y:+7.2f} deg | {s.status_line()}", end="", file=out, flush=True)
     if not tty:
         print("t,seq,qw,qx,qy,qz,roll_deg,pitch_deg,yaw_deg", file=out)
     try:
@@ -68,11 +75,7 @@ def run_listen(link: Link, duration: Optional[float] = None, count: Optional[int
             now = time.monotonic()
             if tty and latest is not None and now - last_draw >= 0.1:
                 last_draw = now
-                r, p, y = _rpy_deg(latest)
-                q = latest.q
-                print(f"\r\033[Kt {latest.t:10.3f} s  q {q[0]:+.4f} {q[1]:+.4f} {q[2]:+.4f} {q[3]:+.4f}  "
-                      f"roll {r:+7.2f} pitch {p:+7.2f} yaw {y:+7.2f} deg | {s.status_line()}", end="", file=out,
-                      flush=True)
+                draw()
             elif not tty and now - last_status >= 1.0:
                 last_status = now
                 print(s.status_line(), file=err, flush=True)
@@ -81,6 +84,8 @@ def run_listen(link: Link, duration: Optional[float] = None, count: Optional[int
     finally:
         link.close()
     if tty:
+        if latest is not None:
+            draw()  # the final state
         print(file=out)
     print(f"orient listen: {reason}; {s.status_line().strip()}", file=err)
     return 0

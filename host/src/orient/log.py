@@ -75,6 +75,7 @@ class LogWriter:
         self.lines: List[str] = []
         self.rows = 0
         self.written = 0  # bytes of complete lines on disk
+        self.lines_on_disk = 0
         self.error: Optional[str] = None
         self.last_flush = time.monotonic()
         now = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
@@ -83,6 +84,7 @@ class LogWriter:
                 "# columns: t device time s, host_time host receive time s since the epoch (see orient.log)",
                 ",".join(COLUMNS)]
         self.lines.extend(head)
+        self.header_lines = len(head)
         self.flush()
 
     def add(self, fields: List[str]) -> None:
@@ -106,13 +108,31 @@ class LogWriter:
             keep = data[:done].rfind(b"\n") + 1
             try:
                 os.ftruncate(self.fd, self.written + keep)
+                os.lseek(self.fd, self.written + keep, os.SEEK_SET)
             except OSError:
                 pass
             self.written += keep
+            self.lines_on_disk += data[:keep].count(b"\n")
             reason = "the disk is full" if e.errno in (errno.ENOSPC, errno.EDQUOT) else (e.strerror or str(e))
             self.error = f"writing {self.part} failed: {reason}; the log stops here"
             return
+        except BaseException:
+            # Ctrl-C / SIGTERM between two partial writes: cut back to the last complete line, then stop.
+            keep = data[:done].rfind(b"\n") + 1
+            try:
+                os.ftruncate(self.fd, self.written + keep)
+                os.lseek(self.fd, self.written + keep, os.SEEK_SET)
+            except OSError:
+                pass
+            self.written += keep
+            self.lines_on_disk += data[:keep].count(b"\n")
+            raise
         self.written += done
+        self.lines_on_disk += data.count(b"\n")
+
+    @property
+    def rows_on_disk(self) -> int:
+        return max(0, self.lines_on_disk - self.header_lines)
 
     def close(self) -> None:
         self.flush()
@@ -185,6 +205,7 @@ def run_log(link: Link, path: str, duration: Optional[float] = None, count: Opti
     last_status = t0
     reason = "done"
     old_term = None
+    tty = sys.stderr.isatty()
 
     def on_term(signum, frame):
         raise Stop()
@@ -214,7 +235,11 @@ def run_log(link: Link, path: str, duration: Optional[float] = None, count: Opti
                 writer.flush()
             if not quiet and now - last_status >= status_every:
                 last_status = now
-                print(f"\r{writer.rows} rows  {session.status_line()}", end="", file=sys.stderr, flush=True)
+                line = f"{writer.rows} rows  {session.status_line()}"
+                if tty:
+                    print(f"\r\033[K{line}", end="", file=sys.stderr, flush=True)
+                else:
+                    print(line, file=sys.stderr, flush=True)
     except (KeyboardInterrupt, Stop):
         reason = "interrupted"
     finally:
@@ -224,9 +249,9 @@ def run_log(link: Link, path: str, duration: Optional[float] = None, count: Opti
         writer.close()
         link.close()
     c = session.decoder.counters
-    if not quiet:
+    if not quiet and tty:
         print(file=sys.stderr)
-    msg = (f"orient log: {reason}; {writer.rows} rows in {path} ({c.frames_ok} frames, dropped {c.dropped_frames}, "
+    msg = (f"orient log: {reason}; {writer.rows_on_disk} rows in {path} ({c.frames_ok} frames, dropped {c.dropped_frames}, "
            f"CRC errors {c.bad_crc}, other bad frames {c.rejected - c.bad_crc}, garbage {c.garbage_bytes} B)")
     if logger.out_of_order:
         msg += f"; {logger.out_of_order} rows out of time order not written"

@@ -82,7 +82,7 @@ def figure_for(t: np.ndarray, q: np.ndarray, rpy: Optional[np.ndarray] = None, t
     _draw_axes3d(ax3, qq)
     if title:
         fig.suptitle(title)
-    fig.subplots_adjust(left=0.06, right=0.98, bottom=0.07, top=0.92, wspace=0.15, hspace=0.35)
+    fig.subplots_adjust(left=0.06, right=0.95, bottom=0.07, top=0.92, wspace=0.15, hspace=0.35)
     return fig
 
 
@@ -104,6 +104,7 @@ def _draw_axes3d(ax3, q: np.ndarray) -> list:
     ax3.set_xlim(-1, 1)
     ax3.set_ylim(-1, 1)
     ax3.set_zlim(-1, 1)
+    ax3.set_box_aspect((1, 1, 1))
     ax3.set_xlabel("east")
     ax3.set_ylabel("north")
     ax3.set_zlabel("up")
@@ -280,8 +281,11 @@ class LivePlot:
                     return 2
                 # Headless: collect for the duration (or until the stream ends), then draw what was collected.
                 t0 = time.monotonic()
-                while not self.stop.is_set() and (duration is None or time.monotonic() - t0 < duration):
-                    time.sleep(0.05)
+                try:
+                    while not self.stop.is_set() and (duration is None or time.monotonic() - t0 < duration):
+                        time.sleep(0.05)
+                except KeyboardInterrupt:
+                    pass  # Ctrl-C ends the collection; what came so far is drawn
                 self.stop.set()
                 self.thread.join(timeout=2)
                 t, q, rpy, count = self.buf.snapshot()

@@ -820,12 +820,12 @@ def _cobs_decode_rows(enc: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
     """COBS-decode n frames of the same length L (n, L) at once; returns (packets (n, L-1), valid (n,)).
 
     Only frames up to MAX_ENCODED bytes come here, so a valid frame never holds a 0xFF code (that would need 254
-    data bytes after it) and decodes to exactly L-1 bytes: each code byte but the first stands for a zero."""
+    data bytes after it) and decodes to exactly L-1 bytes: each code byte but the first stands for a zero. The
+    pointer chase runs over all frames at once, one step per code byte, on the frames not yet at their end."""
     n, L = enc.shape
     flat = enc.reshape(-1)
-    rows = np.arange(n, dtype=np.int64)
-    base = rows * L
-    p = enc[:, 0].astype(np.int64)   # position of the next code byte
+    base = np.arange(n, dtype=np.int64) * L
+    p = enc[:, 0].astype(np.int64)   # position of the next code byte, per frame
     zero_pos = []                    # flat positions in the packet array that are zeros
     active = np.flatnonzero(p < L)
     while len(active):
@@ -848,7 +848,9 @@ def _le(pk: np.ndarray, off: int, nbytes: int, dtype) -> np.ndarray:
 def _feed_bulk(dec: Decoder, data) -> BulkResult:
     c = dec.counters
     if isinstance(data, np.ndarray):
-        data = data.astype(np.uint8, copy=False).tobytes()
+        if data.dtype != np.uint8:
+            raise TypeError(f"feed_bulk takes bytes or a uint8 array, not a {data.dtype} array")
+        data = data.tobytes()
     else:
         data = bytes(data)
     # Complete what the decoder holds with the scalar path, so chunk boundaries are invisible.

@@ -91,7 +91,7 @@ class Trace:
 
     @property
     def rate_hz(self) -> float:
-        """Nominal rate: the ``rate_hz`` metadata if given, else estimated from the median time step (NaN if < 2 samples)."""
+        """Nominal rate: the ``rate_hz`` metadata if given, else 1 / the median time step (NaN below 2 samples)."""
         if "rate_hz" in self.meta:
             try:
                 return float(self.meta["rate_hz"])
@@ -137,6 +137,7 @@ def read_trace(path_or_file: PathOrFile) -> Trace:
 def _parse(text: str, name: str) -> Trace:
     lines = text.splitlines()
     meta: Dict[str, str] = {}
+    meta_line: Dict[str, int] = {}
     i = 0
     n_lines = len(lines)
     while i < n_lines and lines[i].lstrip().startswith("#"):
@@ -146,6 +147,7 @@ def _parse(text: str, name: str) -> Trace:
             key = key.strip()
             if key:
                 meta[key] = value.strip()
+                meta_line[key] = i + 1
         i += 1
     while i < n_lines and not lines[i].strip():
         i += 1  # blank lines between metadata and header are harmless
@@ -175,7 +177,8 @@ def _parse(text: str, name: str) -> Trace:
         except (ValueError, IndexError):
             rate = math.nan
         if not (math.isfinite(rate) and rate > 0):
-            raise TraceError(f"{name}: metadata 'rate_hz: {meta['rate_hz']}' is not a positive number")
+            raise TraceError(f"{name}:{meta_line['rate_hz']}: metadata 'rate_hz: {meta['rate_hz']}' is not a "
+                             "positive number")
         meta["rate_hz"] = meta["rate_hz"].split()[0]
 
     data = lines[i + 1:]
@@ -198,25 +201,24 @@ def _parse(text: str, name: str) -> Trace:
             values = _slow_parse(data, first, ncol, header, name, [cols[c] for c in wanted])
     by = {c: values[:, k] for k, c in enumerate(wanted)}
 
-    def fail_row(row: int, msg: str) -> None:
-        raise TraceError(f"{name}:{first + row}: {msg}")
+    # Each check finds its first offending row; the earliest row of all is reported (as a one-pass reader would).
+    problems: List[tuple] = []
 
-    # Infinities: never "not measured", always an error.
-    inf_rows, inf_cols = np.nonzero(np.isinf(values))
+    inf_rows, inf_cols = np.nonzero(np.isinf(values))  # never "not measured", always an error
     if inf_rows.size:
         r = int(inf_rows[0])
         c = wanted[int(inf_cols[0])]  # nonzero is row-major: the first bad row's first bad column
-        fail_row(r, f"column '{c}': infinite value '{data[r].split(',')[cols[c]].strip()}'")
+        problems.append((r, f"column '{c}': infinite value '{data[r].split(',')[cols[c]].strip()}'"))
     t = by["t"]
     bad_t = np.nonzero(np.isnan(t))[0]
     if bad_t.size:
-        fail_row(int(bad_t[0]), "column 't' is empty or nan: every sample needs a time")
+        problems.append((int(bad_t[0]), "column 't' is empty or nan: every sample needs a time"))
     if n > 1:
         step = np.diff(t)
-        back = np.nonzero(~(step > 0))[0]
+        back = np.nonzero(step <= 0)[0]  # NaN steps are the missing-time problem above
         if back.size:
             r = int(back[0]) + 1
-            fail_row(r, f"t = {float(t[r])!r} does not increase (previous row t = {float(t[r - 1])!r})")
+            problems.append((r, f"t = {float(t[r])!r} does not increase (previous row t = {float(t[r - 1])!r})"))
     for label, group in _GROUPS:
         if group[0] not in by:
             continue
@@ -226,8 +228,8 @@ def _parse(text: str, name: str) -> Trace:
         if partial.size:
             r = int(partial[0])
             empty = [c for c, e in zip(group, nan[r]) if e]
-            fail_row(r, f"{label} partly measured: {', '.join(empty)} empty or nan but not "
-                        f"{', '.join(c for c, e in zip(group, nan[r]) if not e)}")
+            problems.append((r, f"{label} partly measured: {', '.join(empty)} empty or nan but not "
+                                f"{', '.join(c for c, e in zip(group, nan[r]) if not e)}"))
     quat = None
     if "qw" in by:
         quat = np.stack([by[c] for c in QUAT_COLUMNS], axis=1)
@@ -235,7 +237,7 @@ def _parse(text: str, name: str) -> Trace:
         bad = np.nonzero(np.abs(norm - 1.0) > _QUAT_NORM_TOL)[0]  # NaN rows compare False: not measured
         if bad.size:
             r = int(bad[0])
-            fail_row(r, f"truth quaternion has norm {norm[r]:.6g}, not 1")
+            problems.append((r, f"truth quaternion has norm {norm[r]:.6g}, not 1"))
     moving = None
     if "moving" in by:
         mv = by["moving"]
@@ -243,8 +245,11 @@ def _parse(text: str, name: str) -> Trace:
         bad = np.nonzero((mv != 0.0) & (mv != 1.0))[0]
         if bad.size:
             r = int(bad[0])
-            fail_row(r, f"column 'moving': '{data[r].split(',')[cols['moving']].strip()}' is not 0 or 1")
+            problems.append((r, f"column 'moving': '{data[r].split(',')[cols['moving']].strip()}' is not 0 or 1"))
         moving = mv == 1.0
+    if problems:
+        r, msg = min(problems, key=lambda p: p[0])
+        raise TraceError(f"{name}:{first + r}: {msg}")
     mag = np.stack([by[c] for c in MAG_COLUMNS], axis=1) if "mx" in by else None
     return Trace(t=t.copy(), gyr=np.stack([by[c] for c in ("gx", "gy", "gz")], axis=1),
                  acc=np.stack([by[c] for c in ("ax", "ay", "az")], axis=1), mag=mag, quat=quat, moving=moving,
@@ -336,6 +341,11 @@ def write_trace(path: Union[str, "os.PathLike[str]", IO[str]], trace: Trace, *, 
         if np.isinf(a).any():
             r = int(np.nonzero(np.isinf(a).any(axis=a.ndim - 1))[0][0])
             raise ValueError(f"write_trace: trace.{label} row {r} is infinite; a trace holds finite values or NaN")
+        nan = np.isnan(a)
+        part = np.nonzero(nan.any(axis=1) & ~nan.all(axis=1))[0]
+        if label != "t" and part.size:
+            raise ValueError(f"write_trace: trace.{label} row {int(part[0])} is partly NaN; a sensor's axes are "
+                             "measured (or not) together")
     if n and not np.isfinite(trace.t).all():
         raise ValueError("write_trace: trace.t must be finite")
     if n > 1 and not (np.diff(trace.t) > 0).all():

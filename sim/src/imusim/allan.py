@@ -9,7 +9,8 @@ Read from the curve:
 - noise density N (angle/velocity random walk, units/sqrt(Hz)): the line of slope -1/2 fitted to the part of the
   curve where the local slope is near -1/2 (between -0.75 and -0.25, at tau <= tau_min / 10 where that leaves
   5 points, else tau_min / 3, else anywhere before the minimum), read at tau = 1 s;
-- bias instability B = min(sigma) / 0.664 (sqrt(2 ln 2 / pi) = 0.664, the flicker-floor factor);
+- bias instability B = min(sigma) / 0.664 (sqrt(2 ln 2 / pi) = 0.664, the flicker-floor factor), the minimum
+  taken over tau <= record / 20 (points with at least 20 independent clusters);
 - bias random walk K (units/s/sqrt(Hz)): the line of slope +1/2 through the rising tail (local slope between 0.25 and
   0.75, after the minimum), read at tau = 3 s; NaN when the record is too short to show it.
 The record must be at rest (constant true rate and specific force); gaps in the timestamps are ignored (the
@@ -23,9 +24,10 @@ from typing import Dict, List, Optional
 
 import numpy as np
 
+from imusim.sensor import BI_FACTOR, STANDARD_GRAVITY
+
 __all__ = ["allan_deviation", "NoiseFit", "fit_noise", "analyse_trace", "BI_FACTOR"]
 
-BI_FACTOR = math.sqrt(2.0 * math.log(2.0) / math.pi)  # 0.664
 
 
 def allan_deviation(y: np.ndarray, tau0: float, points_per_decade: int = 10, min_clusters: int = 9):
@@ -72,15 +74,22 @@ class NoiseFit:
     floor_reached: bool = True  # False when the curve still falls at the longest tau: B is then an upper bound
 
 
-def fit_noise(tau: np.ndarray, adev: np.ndarray) -> NoiseFit:
-    """Read noise density, bias instability and bias random walk from one Allan curve."""
+def fit_noise(tau: np.ndarray, adev: np.ndarray, record_s: Optional[float] = None) -> NoiseFit:
+    """Read noise density, bias instability and bias random walk from one Allan curve.
+
+    ``record_s``, the record's length, keeps the minimum search to tau <= record_s / 20 (at least 20 independent
+    clusters, about +-16% per point): the few-cluster points at the end scatter low often enough to bias the
+    minimum (and so B) down."""
     tau = np.asarray(tau, dtype=float)
     adev = np.asarray(adev, dtype=float)
     if tau.size < 3:
         raise ValueError("an Allan curve needs at least 3 points")
     lt, la = np.log10(tau), np.log10(np.maximum(adev, 1e-300))
     slope = np.gradient(la, lt)
-    i_min = int(np.argmin(adev))
+    usable = tau <= record_s / 20.0 if record_s else np.ones(tau.size, dtype=bool)
+    if usable.sum() < 3:
+        usable[:] = True
+    i_min = int(np.argmin(np.where(usable, adev, np.inf)))
     white = np.nonzero((slope <= -0.25) & (slope >= -0.75) & (np.arange(tau.size) <= max(i_min, 1)))[0]
     # Keep well clear of the minimum, where bias terms already lift the curve: tau <= tau_min / 10 (or / 3).
     for frac in (0.1, 1.0 / 3.0):
@@ -97,7 +106,7 @@ def fit_noise(tau: np.ndarray, adev: np.ndarray) -> NoiseFit:
     k = float(10 ** np.mean(la[rw] - 0.5 * lt[rw] + 0.5 * math.log10(3.0))) if rw.size >= 2 else math.nan
     return NoiseFit(noise_density=n_density, bias_instability=float(adev[i_min] / BI_FACTOR),
                     tau_min=float(tau[i_min]), bias_rw=k, fit_points=int(white.size),
-                    floor_reached=bool(i_min < tau.size - 1))
+                    floor_reached=bool(i_min < int(np.nonzero(usable)[0][-1])))
 
 
 def analyse_trace(trace) -> Dict[str, object]:
@@ -130,9 +139,9 @@ def analyse_trace(trace) -> Dict[str, object]:
         tau, adev = allan_deviation(data[ok], tau0)
         out["tau"] = tau
         out[key] = adev
-        out[key + "_fit"] = [fit_noise(tau, adev[:, i]) for i in range(3)]
+        out[key + "_fit"] = [fit_noise(tau, adev[:, i], record_s=int(ok.sum()) * tau0) for i in range(3)]
     acc_mean = np.nanmean(trace.acc, axis=0)
-    if abs(np.linalg.norm(acc_mean) - 9.80665) > 1.0:
+    if abs(np.linalg.norm(acc_mean) - STANDARD_GRAVITY) > 1.0:
         warnings.append(f"mean specific force {np.linalg.norm(acc_mean):.2f} m/s² is far from 1 g: not at rest?")
     if np.nanmax(np.abs(trace.gyr - np.nanmean(trace.gyr, axis=0))) > 0.5:
         warnings.append("gyro varies by more than 0.5 rad/s: not at rest? the figures mean little")
@@ -141,20 +150,23 @@ def analyse_trace(trace) -> Dict[str, object]:
 
 def format_table(result: Dict[str, object]) -> str:
     """A table of the figures with units, per axis."""
-    rows = [f"{'sensor':6s} {'axis':4s} {'noise density':>32s}   {'bias instability':>30s}   {'tau_min':>8s}"
+    rows = [f"{'sensor':6s} {'axis':4s} {'noise density':>52s}   {'bias instability':>30s}   {'tau_min':>8s}"
             f"   {'bias random walk':>24s}"]
     conv = {"gyro": (math.degrees(1.0), "dps/rtHz", math.degrees(1.0) * 3600.0, "deg/h"),
-            "accel": (1e6 / 9.80665, "ug/rtHz", 1e6 / 9.80665, "ug")}
+            "accel": (1e6 / STANDARD_GRAVITY, "ug/rtHz", 1e6 / STANDARD_GRAVITY, "ug")}
     si = {"gyro": ("rad/s/rtHz", "rad/s", "rad/s2/rtHz"), "accel": ("m/s2/rtHz", "m/s2", "m/s3/rtHz")}
     for key in ("gyro", "accel"):
         fits: List[NoiseFit] = result[key + "_fit"]  # type: ignore[assignment]
         c_n, u_n, c_b, u_b = conv[key]
         for ax, f in zip("xyz", fits):
             rw = f"{f.bias_rw:.3g} {si[key][2]}" if math.isfinite(f.bias_rw) else "not reached"
-            n_txt = f"{f.noise_density:.4g} {si[key][0]} ({f.noise_density * c_n:.3g} {u_n})"
+            # ARW in deg/sqrt(h) and VRW in m/s/sqrt(h): the same figure per sqrt(hour) (x 60), as IMU vendors quote it
+            rw_txt = (f"ARW {math.degrees(f.noise_density) * 60.0:.3g} deg/rth" if key == "gyro"
+                      else f"VRW {f.noise_density * 60.0:.3g} m/s/rth")
+            n_txt = f"{f.noise_density:.4g} {si[key][0]} ({f.noise_density * c_n:.3g} {u_n}, {rw_txt})"
             le = "" if f.floor_reached else "<="  # the record ends before the curve turns: an upper bound
             b_txt = f"{le}{f.bias_instability:.3g} {si[key][1]} ({f.bias_instability * c_b:.3g} {u_b})"
-            rows.append(f"{key:6s} {ax:4s} {n_txt:>32s}   {b_txt:>30s}   {f.tau_min:6.3g} s   {rw:>24s}")
+            rows.append(f"{key:6s} {ax:4s} {n_txt:>52s}   {b_txt:>30s}   {f.tau_min:6.3g} s   {rw:>24s}")
     return "\n".join(rows)
 
 

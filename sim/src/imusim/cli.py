@@ -103,7 +103,8 @@ def _cmd_allan(args: argparse.Namespace) -> int:
     print("# noise density: the -1/2 slope line at tau = 1 s; bias instability: min(adev) / 0.664")
     print(format_table(res))
     if not all(f.floor_reached for key in ("gyro_fit", "accel_fit") for f in res[key]):
-        print("# <=: the curve still falls at the longest tau (record too short): bias instability is an upper bound")
+        print("# <=: the minimum is at the longest usable tau (record/20): the true floor may be lower (a longer "
+              "record would tell): bias instability is an upper bound")
     for w in res["warnings"]:
         print(f"imusim: warning: {w}", file=sys.stderr)
     if args.output:
@@ -147,7 +148,9 @@ def build_parser() -> argparse.ArgumentParser:
     from imusim.sensor import preset_help
 
     lists = f"scenarios:\n{scenario_help()}\n\npresets (or a JSON file from 'imusim fit'):\n{preset_help()}"
-    p = argparse.ArgumentParser(prog="imusim", description=__doc__.splitlines()[0], epilog=lists,
+    p = argparse.ArgumentParser(prog="imusim", description="Orient's IMU trace generator with exact ground truth, "
+                                "dataset importers and Allan-deviation tools. 'imusim COMMAND --help' for each.",
+                                epilog=lists,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True

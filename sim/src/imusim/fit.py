@@ -6,7 +6,7 @@ bias-instability level B_sim such that white noise, random walk and flicker add 
 its minimum: (0.664 B_sim)² = median over tau_min/3 .. 3 tau_min of sigma²(tau) - N²/tau - K² tau/3 (IEEE Std
 952-1997 C: the three terms' Allan variances add), with the flicker floor placed at tau_min/10 .. 10 tau_min. So the
 curve of a trace generated from the preset has about the same minimum (min/0.664, the printed bias instability)
-as the recording. Where the curve still falls at the longest tau, the record shows no floor and B_sim = 0.
+as the recording. Pure white noise leaves no residual, so B_sim is then about 0.
 The magnetometer's per-sample noise is the standard deviation of each axis at rest (after removing a straight-line
 trend) and its rate the fraction of samples that carry a value times the trace rate. Ranges, quantization and
 tolerances come from ``base`` when given, else the fitted sensor has none (ideal apart from its noise).
@@ -43,7 +43,7 @@ def fit_preset(trace, base: Optional[str] = None, name: Optional[str] = None) ->
              "accel": {"bias": [0.0] * 3, "scale": [0.0] * 3, "misalignment": np.eye(3).tolist()},
              "mag": {"hard_iron": [0.0] * 3, "soft_iron": np.eye(3).tolist()}}
     src = trace.source or "unknown source"
-    p["name"] = name or f"fit:{src}"[:120]
+    p["name"] = name or f"fit:{src}"[:60]
     p["source"] = (f"imusim fit of {len(trace)} samples at rest ({src}); noise from the Allan deviation"
                    + (f", ranges and tolerances from preset {base}" if base else ""))
     for key in ("gyro", "accel"):
@@ -57,7 +57,7 @@ def fit_preset(trace, base: Optional[str] = None, name: Optional[str] = None) ->
             k = f.bias_rw if math.isfinite(f.bias_rw) else 0.0
             near = (tau >= f.tau_min / 3.0) & (tau <= 3.0 * f.tau_min)
             resid = adev[near, i] ** 2 - f.noise_density**2 / tau[near] - k * k * tau[near] / 3.0
-            b_sim.append(math.sqrt(max(0.0, float(np.median(resid)))) / BI_FACTOR if f.floor_reached else 0.0)
+            b_sim.append(math.sqrt(max(0.0, float(np.median(resid)))) / BI_FACTOR)
             taus.append(f.tau_min)
         spec["bias_instability"] = b_sim
         t_mid = float(np.exp(np.mean(np.log(taus))))

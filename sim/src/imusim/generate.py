@@ -131,18 +131,20 @@ def generate(scenario: Union[str, Motion], preset: Union[str, Dict[str, Any]] = 
         raise ValueError(f"earth field must be 3 finite numbers (µT), got {earth_field!r}")
     m_true = quat_rotate(qc, b_world + motion.mag_world_added(t))
 
-    tri = {}
-    gyr = (tri.setdefault("gyro", realize_triad("gyro", p.get("gyro", {}), r_gyro, rate_hz))).apply(w_true, r_gyro, dt)
-    acc = (tri.setdefault("accel", realize_triad("accel", p.get("accel", {}), r_acc, rate_hz))).apply(f_true, r_acc, dt)
-    mag_dt = dt if mrate is None else 1.0 / mrate
-    tri["mag"] = realize_triad("mag", p.get("mag", {}), r_mag, 1.0 / mag_dt)
-    mag = tri["mag"].apply(m_true, r_mag, mag_dt)
+    tri = {"gyro": realize_triad("gyro", p.get("gyro", {}), r_gyro, rate_hz),
+           "accel": realize_triad("accel", p.get("accel", {}), r_acc, rate_hz)}
+    gyr = tri["gyro"].apply(w_true, r_gyro, dt)
+    acc = tri["accel"].apply(f_true, r_acc, dt)
+    fresh = np.ones(n, dtype=bool)
     if mrate is not None:
         # A new magnetometer value at sample k when a magnetometer period boundary falls in (t_{k-1}, t_k]
-        # (on the nominal clock); in between the columns are empty.
+        # (on the nominal clock): the field at t_k; in between the columns are empty.
         tick = np.floor(np.arange(n) * dt * mrate + 1e-9)
-        fresh = np.concatenate([[True], np.diff(tick) > 0])
-        mag[~fresh] = np.nan
+        fresh[1:] = np.diff(tick) > 0
+    tri["mag"] = realize_triad("mag", p.get("mag", {}), r_mag, rate_hz if mrate is None else mrate)
+    mag = np.full((n, 3), np.nan)
+    # Noise and bias walk per magnetometer sample, at the magnetometer's own period.
+    mag[fresh] = tri["mag"].apply(m_true[fresh], r_mag, dt if mrate is None else 1.0 / mrate)
 
     keep = np.ones(n, dtype=bool)
     if drop > 0:

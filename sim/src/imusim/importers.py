@@ -10,7 +10,8 @@
 
 The untruthed recordings have no truth, so the trace's world frame (ENU) says nothing about them; their body frame
 is the sensor's own axes as recorded. (Fusion's own examples estimate in its default NWU earth frame; an Orient
-estimate of the same samples is in ENU, so headings differ by 90 degrees from Fusion's and nothing else changes.) The accelerometer in both reads +1 g on the up-pointing axis at rest, the
+estimate of the same samples is in ENU, so headings differ by 90 degrees from Fusion's and nothing else changes.)
+The accelerometer in both reads +1 g on the up-pointing axis at rest, the
 specific-force sign the trace format uses, so no axis is flipped.
 """
 from __future__ import annotations
@@ -22,9 +23,10 @@ import numpy as np
 
 from orient.trace import Trace
 
+from imusim.sensor import STANDARD_GRAVITY  # m/s² per g (CGPM 1901, the value IMU datasheets use)
+
 __all__ = ["DatasetError", "import_broad", "import_fusion_csv", "import_vqf_npz", "import_file", "STANDARD_GRAVITY"]
 
-STANDARD_GRAVITY = 9.80665  # m/s² per g (CGPM 1901, the value IMU datasheets use)
 
 BROAD_CITATION = "Laidig et al., BROAD, Data 6(7):72, 2021, doi:10.3390/data6070072, CC BY 4.0"
 

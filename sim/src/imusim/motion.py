@@ -7,7 +7,8 @@ closed-form derivatives,
 
 so both the orientation and the body-frame angular velocity are exact at any time:
 
-    w_body(t) = sum_i  S_i(t)* (x) (0, a_i) (x) S_i(t) * dth_i/dt,   S_i = exp(th_{i+1} a_{i+1}) (x) ... (x) exp(th_n a_n)
+    w_body(t) = sum_i  S_i(t)* (x) (0, a_i) (x) S_i(t) * dth_i/dt,
+    S_i = exp(th_{i+1} a_{i+1}) (x) ... (x) exp(th_n a_n)
 
 (differentiate q and use 2 exp(th a)* d/dt exp(th a) = (0, a dth/dt) for a fixed unit axis a). Euler angles
 roll-pitch-yaw are the case (z, yaw), (y, pitch), (x, roll) -- R = Rz Ry Rx as in CONVENTIONS.md.
@@ -247,7 +248,9 @@ def scenario_constant_rate(duration, rng, dps=500.0, ax=1.0, ay=0.0, az=0.0):
 
 
 def scenario_coning(duration, rng, cone_deg=10.0, freq_hz=2.0):
-    """Classic coning: the body z axis sweeps a cone of half-angle cone_deg at freq_hz (exp(Wt z) exp(b x) exp(-Wt z))."""
+    """Classic coning: the body z axis sweeps a cone of half-angle cone_deg at freq_hz.
+
+    q(t) = exp(W t z) exp(b x) exp(-W t z), W = 2 pi freq_hz, b = cone_deg."""
     W = TWO_PI * freq_hz
     return Motion([(EZ, Ramp(W)), (EX, Const(np.deg2rad(cone_deg))), (EZ, Ramp(-W))],
                   description=f"coning {cone_deg:g} deg at {freq_hz:g} Hz")
@@ -289,7 +292,8 @@ def scenario_walking(duration, rng, step_hz=1.8, turn_every=10.0):
 
 
 def scenario_translation(duration, rng, acc=5.0, max_dps=30.0):
-    """Slow rotation with strong linear accelerations (0.3-2 Hz, peak about acc m/s²), like BROAD's translation trials."""
+    """Slow rotation with strong linear accelerations (0.3-2 Hz, peak about acc m/s²), as in BROAD's translation
+    trials."""
     base = scenario_random(duration, rng, max_dps=max_dps)
     base.lin_acc = _random_acc(rng, 4, 0.3, 2.0, acc)
     base.description = f"slow rotation with linear accelerations up to about {acc:g} m/s²"
@@ -368,7 +372,8 @@ def make_scenario(name: str, duration: float, rng: np.random.Generator, **params
     allowed = [p for p in inspect.signature(fn).parameters if p not in ("duration", "rng")]
     bad = [k for k in params if k not in allowed]
     if bad:
-        raise ValueError(f"scenario {name!r} has no parameter {', '.join(bad)}; it takes {', '.join(allowed) or 'none'}")
+        raise ValueError(f"scenario {name!r} has no parameter {', '.join(bad)}; "
+                         f"it takes {', '.join(allowed) or 'none'}")
     return fn(duration, rng, **{k: float(v) for k, v in params.items()})
 
 

@@ -36,6 +36,12 @@ def plot_trace(trace, path: str, title: Optional[str] = None) -> None:
                 ax.plot(t[ok], y[ok], ".", ms=2, color=c, label=names[i])
             else:
                 ax.plot(t, y, lw=0.8, color=c, label=names[i])
+        if key == "mag" and "mag_disturbance_s" in trace.meta:
+            try:  # the generator's disturbance window, shaded so a person sees where the field is not the Earth's
+                on, off = (float(v) for v in trace.meta["mag_disturbance_s"].split(","))
+                ax.axvspan(on, off, color="tab:orange", alpha=0.15, lw=0, label="disturbance")
+            except ValueError:
+                pass
         ax.set_ylabel(ylabel, fontsize=8)
         ax.grid(True, alpha=0.3)
         ax.legend(loc="upper right", fontsize=7, ncol=3)

@@ -14,9 +14,10 @@ For each triad (gyroscope, accelerometer, magnetometer) the output at sample k i
   variances: their spectra add up to about 1/f between 1/(2 pi hi) and 1/(2 pi lo)), scaled so the Allan deviation
   is flat at 0.664 B between about 3 lo and hi / 3 (IEEE Std 952-1997 C.3: flicker gives sigma = 0.664 B);
 - n_k: white noise of standard deviation N sqrt(fs), where N is the noise density (units/sqrt(Hz)) read as the
-  Allan coefficient: the Allan deviation of the output is N / sqrt(tau), so N is read at tau = 1 s. (Some
-  datasheets' one-sided density would give N sqrt(fs/2); the Allan reading is what `imusim allan` measures and
-  what `imusim fit` writes back.) A magnetometer may give its noise as ``noise_rms`` per sample instead;
+  Allan coefficient: the Allan deviation of the output is N / sqrt(tau), so N is read at tau = 1 s. (Taking N
+  as a one-sided spectral level instead would give N sqrt(fs/2) per sample; the Allan reading is used because it
+  is what `imusim allan` measures and `imusim fit` writes back.) A magnetometer may give its noise as
+  ``noise_rms`` per sample instead;
 - quant: rounding to the LSB; sat: the 16-bit output range, [-32768, 32767] LSB (``full_scale`` = 32768 LSB,
   from the datasheet sensitivity, so e.g. the MPU-9250's "+-2000 dps" at 16.4 LSB/dps saturates at 1998 dps).
 
@@ -113,8 +114,16 @@ PRESETS = {"mpu9250": _mpu9250, "lsm6dso": _lsm6dso_lis3mdl, "noise_free": noise
 PRESETS["lsm6dso+lis3mdl"] = _lsm6dso_lis3mdl
 
 
+_SUMMARY = {
+    "mpu9250": "InvenSense MPU-9250: +-2000 dps, +-8 g, AK8963 magnetometer at 100 Hz (PS-MPU-9250A-01)",
+    "lsm6dso": "ST LSM6DSO +-2000 dps, +-8 g (DS12140) with a LIS3MDL magnetometer at 80 Hz (DocID024204)",
+    "lsm6dso+lis3mdl": "the same as lsm6dso",
+    "noise_free": "an ideal sensor: no noise, bias, scale, axis errors, quantization or saturation",
+}
+
+
 def preset_help() -> str:
-    return "\n".join(f"  {name:16s} {PRESETS[name]()['source'].split(':')[0]}" for name in PRESETS)
+    return "\n".join(f"  {name:16s} {_SUMMARY.get(name, name)}" for name in PRESETS)
 
 
 def validate_preset(p: Dict[str, Any], where: str = "preset") -> Dict[str, Any]:
@@ -212,10 +221,14 @@ class Triad:
         return y
 
     def to_json(self) -> Dict[str, Any]:
-        return {"matrix": self.matrix.tolist(), "bias": self.bias.tolist(), "noise_std": self.noise_std.tolist(),
-                "bias_rw": self.bias_rw.tolist(), "bias_instability": self.flicker.tolist(),
-                "bias_instability_tau": list(self.flicker_tau), "lsb": self.lsb,
-                "full_scale": self.full_scale if math.isfinite(self.full_scale) else "inf"}
+        """The realised values, 9 significant digits (one trace metadata line; the C reader takes 4096 bytes)."""
+        def r(a):
+            return np.vectorize(lambda v: float(f"{v:.9g}"))(np.asarray(a, dtype=float)).tolist()
+
+        return {"matrix": r(self.matrix), "bias": r(self.bias), "noise_std": r(self.noise_std),
+                "bias_rw": r(self.bias_rw), "bias_instability": r(self.flicker),
+                "bias_instability_tau": r(self.flicker_tau), "lsb": r(self.lsb),
+                "full_scale": r(self.full_scale) if math.isfinite(self.full_scale) else "inf"}
 
 
 def _vec(v, default: float = 0.0) -> np.ndarray:
@@ -264,7 +277,8 @@ def _gm_components(tau: Tuple[float, float]) -> np.ndarray:
 
 def gm_allan_variance(var: float, T: float, tau: np.ndarray) -> np.ndarray:
     """Allan variance of a first-order Gauss-Markov process (variance var, correlation time T) at cluster times tau:
-    Var(mean over tau) - Cov(adjacent means) = 2 var T/tau (1 - T/tau (1 - e)) - var T²/tau² (1 - e)², e = exp(-tau/T)."""
+    Var(mean over tau) - Cov(adjacent means) = 2 var T/tau (1 - T/tau (1 - e)) - var T²/tau² (1 - e)²,
+    e = exp(-tau/T)."""
     tau = np.asarray(tau, dtype=float)
     e = np.exp(-tau / T)
     return 2.0 * var * T / tau * (1.0 - T / tau * (1.0 - e)) - var * (T / tau) ** 2 * (1.0 - e) ** 2

@@ -38,7 +38,9 @@ typedef struct {
     orient_real bias_clip;     /* rad/s; bias estimate and its per-update disagreement are clipped to this */
     orient_real tau_bias_rest; /* s; time constant of the bias filter while at rest */
     orient_real tau_bias_motion; /* s; time constant of the in-motion bias loop (from inclination corrections) */
-    orient_real bias_motion_max_acc; /* m/s^2; in-motion bias loop only while the low-passed | |acc| - g | is below */
+    int bias_decim;            /* the in-motion bias update runs every bias_decim accelerometer samples */
+    orient_real bias_motion_noise; /* rad/s; disagreement level at which the in-motion bias gain is halved */
+    orient_real tau_bias_var;  /* s; averaging time of that disagreement */
     orient_real tau_bias_mag;  /* s; time constant of the vertical bias loop (from heading corrections); 0 = off */
     /* rest detection */
     orient_real rest_tau;      /* s; low-pass of gyro and acc for rest detection */
@@ -62,6 +64,10 @@ typedef struct {
     orient_real hi_min_info;   /* minimum excitation (smallest eigenvalue bound of the normal matrix) */
     orient_real hi_max;        /* uT; larger estimates are not applied (not a hard iron) */
     orient_real hi_min;        /* uT; smaller estimates are not applied (below what the model resolves) */
+    bool mag_delay_comp;       /* compensate the magnetometer's delay against the gyro (estimated with the hard iron) */
+    /* s; delay of the gyro samples relative to the motion (e.g. the group delay of the sensor's digital
+     * low-pass filter): the output is predicted that far ahead with the latest rate. 0 = none. */
+    orient_real latency;
     /* noise figures for the uncertainty output (may come from a datasheet) */
     orient_real gyr_noise;     /* rad/s/sqrt(Hz) */
     orient_real acc_dir_noise; /* rad, std of the filtered gravity direction */
@@ -74,13 +80,19 @@ typedef struct {
     uint32_t flags;
     double t_last;
     bool have_t;
+    orient_vec3 last_w;        /* latest bias-corrected rate (for the latency prediction) */
     bool initialized;
     /* the three rotations (see the top of this file) */
     orient_quat g, a, h;
     orient_vec3 prev_dtheta;   /* previous rotation increment (coning correction) */
     /* accelerometer in frame I, low-pass filtered */
     orient_vec3 acc_lp1, acc_lp; /* first and second stage */
-    orient_real acc_dev_lp;    /* low-passed | |acc| - g | */
+    /* in-motion bias: low-passed rows x, y of R and R b_est (two stages), summed corrections */
+    orient_real bm_lp1[8], bm_lp[8];
+    orient_real bm_c[2], bm_dt;
+    orient_real bm_var;        /* low-passed squared disagreement */
+    int bm_count;
+    bool bm_init;
     orient_real acc_n;         /* number of samples filtered so far (1/n gain for a fast start), capped */
     /* rest detection */
     orient_vec3 rest_gyr_lp, rest_acc_lp;
@@ -96,11 +108,12 @@ typedef struct {
     orient_real mag_undisturbed_t, mag_reject_t;
     bool mag_dist, mag_have_ref, mag_warm_done;
     double mag_t_last;         /* time of the last magnetometer sample */
-    /* hard iron: normal equations of p2 - p1 = (R2 - R1) b over pairs of samples in frame I */
+    /* hard iron: normal equations of p2 - p1 = (R2 - R1) b + (u2 - u1) delay over sample pairs in frame I */
     orient_vec3 hi;            /* the estimate applied (uT), subtracted from the magnetometer */
-    orient_real hi_A[6];       /* symmetric 3x3: xx, xy, xz, yy, yz, zz */
-    orient_vec3 hi_y;
-    orient_vec3 hi_ref_p;      /* reference sample: field in frame I and the rotation g at that time */
+    orient_real hi_delay;      /* s; estimated delay of the magnetometer against the gyro (by-product) */
+    orient_real hi_A[10];      /* packed symmetric 4x4 */
+    orient_real hi_y[4];
+    orient_vec3 hi_ref_p, hi_ref_u; /* reference sample: field and delay term in frame I, rotation g */
     orient_quat hi_ref_g;
     double hi_ref_t;
     bool hi_have_ref;

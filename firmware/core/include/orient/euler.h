@@ -5,8 +5,13 @@
  *   Stored in orient_vec3 as (x = roll, y = pitch, z = yaw); roll, yaw in (-pi, pi], pitch in [-pi/2, pi/2].
  *   Gimbal lock at pitch = +-pi/2: only yaw -+ roll is defined; extraction returns the canonical answer roll = 0.
  *   (So RPY(0, 90 deg, 0) and RPY(90, 90, 90 deg) are the same orientation and both extract as (0, 90 deg, 0).)
- * Z-X-Z (proper Euler): R = Rz(a) * Rx(b) * Rz(c), stored (x = a, y = b, z = c); b in [0, pi].
+ * Z-X-Z (proper Euler): R = Rz(a) * Rx(b) * Rz(c), stored (x = a, y = b, z = c); b in [0, pi], a, c in (-pi, pi].
  *   Gimbal lock at b = 0 or pi: extraction returns c = 0.
+ * Gimbal lock is declared within sqrt(2) * 8 * ORIENT_EPSILON rad of it; snapping there moves the rotation by no
+ * more than that. Everywhere else the extracted angles reproduce the rotation to rounding (near the lock the
+ * individual outer angles are ill-conditioned, the rotation they make is not).
+ * from_*: not sign-folded (the product of the elementary half-angle quaternions); non-finite angles give the
+ * identity. to_*: the quaternion / matrix is normalized first (zero or non-finite gives (0, 0, 0)).
  */
 #ifndef ORIENT_EULER_H
 #define ORIENT_EULER_H

@@ -1,0 +1,465 @@
+"""orientd streaming end to end: `orientd --imu sim --trace T` (trace rows -> simulated IMU registers -> the real
+driver -> calibration/mounting -> estimator -> frames) read back through a pseudo-terminal, a tty and a pipe.
+
+Checks sequence continuity, timestamps, that the orientation matches the trace's truth, commands on the same port,
+whole-frame dropping when the reader is too slow, config files, bad input, and clean shutdown on SIGINT/SIGTERM
+(exit 0, tty settings restored, pty link removed, no partial frame). Frames are decoded with the host's
+orient.protocol. The binary is $ORIENT_BUILD_DIR/orientd (default <repo>/build/orientd).
+"""
+import os
+import select
+import signal
+import struct
+import subprocess
+import sys
+import termios
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from orient import protocol as P
+from orient import rotation as R
+from orient.trace import read_trace
+
+ROOT = Path(__file__).resolve().parents[2]
+BUILD = Path(os.environ.get("ORIENT_BUILD_DIR", ROOT / "build"))
+ORIENTD = BUILD / "orientd"
+
+
+def _has_streaming() -> bool:
+    if not ORIENTD.exists():
+        return False
+    r = subprocess.run([str(ORIENTD), "--help"], capture_output=True, text=True, timeout=10)
+    return r.returncode == 0 and "--imu" in r.stdout and "--trace" in r.stdout
+
+
+pytestmark = pytest.mark.skipif(not _has_streaming(),
+                                reason=f"{ORIENTD} missing or without --imu sim streaming (build the firmware first)")
+
+
+# ------------------------------------------------------------------------------------------------ traces
+def _write_exact_trace(path: Path, rate: float, duration: float) -> None:
+    """A constant body rate from a tilted start, with exact truth (used when imusim is not importable)."""
+    n = int(round(rate * duration))
+    t = np.arange(n) / rate
+    w = np.array([0.3, -0.2, 0.5])  # rad/s, body frame
+    q0 = R.quat_from_rpy(np.array([0.2, -0.1, 0.4]))
+    q = R.quat_mul(q0, R.quat_exp(w[None, :] * t[:, None]))
+    g_world = np.array([0.0, 0.0, 9.80665])
+    b_world = np.array([0.0, 20.0, -45.0])
+    acc = R.quat_rotate(R.quat_conj(q), g_world)
+    mag = R.quat_rotate(R.quat_conj(q), b_world)
+    with open(path, "w") as fh:
+        fh.write("# source: test_orientd_stream constant rate\n# rate_hz: %g\n# frame: ENU\n" % rate)
+        fh.write("t,gx,gy,gz,ax,ay,az,mx,my,mz,qw,qx,qy,qz\n")
+        for i in range(n):
+            fh.write(",".join("%.9g" % v for v in (t[i], *w, *acc[i], *mag[i], *q[i])) + "\n")
+
+
+def make_trace(tmp: Path, name: str, rate: float, duration: float, scenario: str = "random") -> Path:
+    path = tmp / name
+    try:
+        from imusim.cli import main as imusim_main
+    except ImportError:
+        _write_exact_trace(path, rate, duration)
+        return path
+    rc = imusim_main(["generate", scenario, "--preset", "noise_free", "--rate", str(rate), "--duration",
+                      str(duration), "--seed", "3", "-o", str(path)])
+    assert rc in (0, None) and path.exists()
+    return path
+
+
+@pytest.fixture(scope="module")
+def tmp(tmp_path_factory):
+    return tmp_path_factory.mktemp("orientd")
+
+
+@pytest.fixture(scope="module")
+def trace3(tmp):
+    return make_trace(tmp, "random200.csv", 200, 3.0)
+
+
+@pytest.fixture(scope="module")
+def trace_long(tmp):
+    return make_trace(tmp, "random1000.csv", 1000, 10.0)
+
+
+# ------------------------------------------------------------------------------------------------ helpers
+def start(args, **kw):
+    return subprocess.Popen([str(ORIENTD), *map(str, args)], stdout=kw.pop("stdout", subprocess.PIPE),
+                            stderr=subprocess.PIPE, **kw)
+
+
+def wait_for(path: Path, proc, timeout=10.0):
+    end = time.monotonic() + timeout
+    while not os.path.lexists(path):
+        if proc.poll() is not None:
+            raise AssertionError("orientd exited early: %s" % proc.stderr.read().decode())
+        if time.monotonic() > end:
+            raise AssertionError("no %s after %.0f s" % (path, timeout))
+        time.sleep(0.01)
+
+
+def read_fd(fd, proc, until=None, seconds=None, on_chunk=None):
+    """Read fd until proc exits (and the fd is drained), `seconds` pass, or until(data) is true."""
+    buf = bytearray()
+    end = time.monotonic() + (seconds if seconds is not None else 60.0)
+    while time.monotonic() < end:
+        r, _, _ = select.select([fd], [], [], 0.05)
+        if r:
+            try:
+                chunk = os.read(fd, 65536)
+            except (BlockingIOError, InterruptedError):
+                continue
+            except OSError:  # EIO: the pty's last writer closed
+                break
+            if not chunk:
+                break
+            buf += chunk
+            if on_chunk:
+                on_chunk(bytes(chunk))
+            if until and until(buf):
+                break
+        elif proc.poll() is not None:
+            break
+    return bytes(buf)
+
+
+def open_pty_reader(link: Path):
+    fd = os.open(os.path.realpath(link), os.O_RDWR | os.O_NOCTTY | os.O_NONBLOCK)
+    return fd
+
+
+def decode(data: bytes):
+    dec = P.Decoder()
+    msgs = dec.feed(data)
+    return dec, msgs
+
+
+def by_type(msgs, cls):
+    return [m for m in msgs if isinstance(m, cls)]
+
+
+def truth_at(trace, t):
+    """The truth of the row at or before t (the simulated sensor holds each row until the next)."""
+    i = np.searchsorted(trace.t, np.asarray(t) + 1e-9) - 1
+    return trace.quat[np.clip(i, 0, len(trace.t) - 1)]
+
+
+def inclination_err_deg(q, qt):
+    up = np.array([0.0, 0.0, 1.0])
+    a = R.quat_rotate(R.quat_conj(q), up)
+    b = R.quat_rotate(R.quat_conj(qt), up)
+    return np.degrees(np.arccos(np.clip(np.sum(a * b, axis=-1), -1.0, 1.0)))
+
+
+def check_stream(dec, msgs, rate):
+    """Valid frames only, consecutive seq, evenly spaced increasing timestamps."""
+    c = dec.counters
+    assert c.rejected == 0 and c.garbage_bytes == 0, c.as_dict()
+    assert c.dropped_frames == 0 and c.duplicates == 0 and c.reordered == 0 and c.seq_resets == 0, c.as_dict()
+    seqs = np.array([m.seq for m in msgs])
+    assert seqs[0] == 0 and np.all(np.diff(seqs) % 65536 == 1)
+    ori = by_type(msgs, P.Orientation)
+    t_us = np.array([o.t_us for o in ori], dtype=np.int64)
+    dt = np.diff(t_us)
+    assert np.all(dt > 0)
+    assert np.all(np.abs(dt - 1e6 / rate) <= 1), np.unique(dt)
+    return ori
+
+
+# ------------------------------------------------------------------------------------------------ tests
+def test_pty_stream_matches_truth(tmp, trace3):
+    """Real-time streaming to a pty it creates: every frame arrives, in order, and the orientation is right."""
+    link = tmp / "pty_a"
+    p = start(["--imu", "sim", "--trace", trace3, "--port", "pty", "--pty-link", link, "--realtime",
+               "--mode", "6d", "--content", "all"])
+    try:
+        wait_for(link, p)
+        fd = open_pty_reader(link)
+        t0 = time.monotonic()
+        data = read_fd(fd, p, seconds=20)
+        wall = time.monotonic() - t0
+        os.close(fd)
+        assert p.wait(10) == 0
+    finally:
+        if p.poll() is None:
+            p.kill()
+    err = p.stderr.read().decode()
+    assert "pty /dev/" in err
+    assert not os.path.lexists(link), "the pty link must be removed at exit"
+    dec, msgs = decode(data)
+    assert dec.pending == 0, "the stream ended inside a frame"
+    ori = check_stream(dec, msgs, 200)
+    trace = read_trace(trace3)
+    # Real time: 3 s of trace take about 3 s (the start-up and the last interval aside).
+    assert 2.5 < wall < 6.0
+    status = by_type(msgs, P.Status)
+    assert status and status[-1].samples == len(ori) and status[-1].tx_dropped_frames == 0
+    assert status[-1].cmd_crc_errors == 0 and status[-1].bus_errors == 0 and status[-1].dropped_samples == 0
+    assert 195 < status[-1].sample_rate_hz < 205
+    texts = [m.text for m in by_type(msgs, P.Text)]
+    assert texts and texts[0].startswith("orientd ") and "mpu9250" in texts[0]
+    # Every sample after the driver's start-up became one orientation frame.
+    assert len(ori) >= 0.9 * len(trace.t)
+    t = np.array([o.t for o in ori])
+    q = np.array([o.q for o in ori])
+    assert np.allclose(np.linalg.norm(q, axis=1), 1.0, atol=1e-5)
+    assert all(o.content == 7 and o.mode == 1 and o.euler is not None and o.std is not None for o in ori)
+    assert t[0] >= trace.t[0] and t[-1] <= trace.t[-1] + 0.02
+    # 6d on a noise-free trace: inclination within a degree (the sim's 1st-order DLPF lags the motion a little).
+    inc = inclination_err_deg(q, truth_at(trace, t))
+    assert np.median(inc) < 0.2 and inc.max() < 1.5, (np.median(inc), inc.max())
+    # The Euler angles in the frame are those of its quaternion.
+    e = np.array([o.euler for o in ori])
+    assert np.allclose(R.quat_angle_between(R.quat_from_rpy(e), q), 0, atol=1e-4)
+
+
+def test_gyro_mode_fast_pipe_follows_truth(trace3):
+    """--fast to a pipe never drops (it waits for the reader); --mode gyro starts from the truth and tracks it."""
+    p = subprocess.run([str(ORIENTD), "--imu", "sim", "--trace", str(trace3), "--port", "-", "--fast", "--mode",
+                        "gyro", "--samples"], capture_output=True, timeout=60)
+    assert p.returncode == 0, p.stderr.decode()
+    dec, msgs = decode(p.stdout)
+    ori = check_stream(dec, [m for m in msgs], 200)
+    samples = by_type(msgs, P.Sample)
+    # Gyro and accelerometer always; the AK8963 magnetometer (100 Hz) on about every other 200 Hz sample.
+    assert len(samples) == len(ori) and all(s.content in (3, 7) for s in samples)
+    n_mag = sum(s.content == 7 for s in samples)
+    assert 0.4 * len(samples) < n_mag < 0.6 * len(samples)
+    trace = read_trace(trace3)
+    t = np.array([o.t for o in ori])
+    q = np.array([o.q for o in ori])
+    ang = np.degrees(R.quat_angle_between(q, truth_at(trace, t)))
+    # Gyro integration of a noise-free sensor through int16 quantization and the sim's low-pass: small drift only.
+    assert np.median(ang) < 0.5 and ang.max() < 2.0, (np.median(ang), ang.max())
+    # SAMPLE frames are the body-frame sensor values: they reproduce the trace's gyro within quantization + filter.
+    g = np.array([s.gyr for s in samples])
+    i = np.searchsorted(trace.t, t + 1e-9) - 1
+    assert np.median(np.abs(g - trace.gyr[i])) < 0.02
+
+
+def test_count_duration_and_text_mode(trace3):
+    p = subprocess.run([str(ORIENTD), "--imu", "sim", "--trace", str(trace3), "--port", "-", "--fast", "--count",
+                        "25", "--out-rate", "50"], capture_output=True, timeout=60)
+    assert p.returncode == 0, p.stderr.decode()
+    dec, msgs = decode(p.stdout)
+    ori = by_type(msgs, P.Orientation)
+    assert len(ori) == 25
+    assert np.all(np.diff([o.t_us for o in ori]) == 20000)  # 200 Hz / 4
+    p = subprocess.run([str(ORIENTD), "--imu", "sim", "--trace", str(trace3), "--port", "-", "--fast",
+                        "--format", "text", "--duration", "1.0"], capture_output=True, timeout=60, text=True)
+    assert p.returncode == 0, p.stderr
+    lines = p.stdout.splitlines()
+    assert lines[0] == "t,qw,qx,qy,qz,roll_deg,pitch_deg,yaw_deg"
+    rows = np.array([[float(x) for x in ln.split(",")] for ln in lines[1:]])
+    assert rows.shape[1] == 8 and 195 <= len(rows) <= 202
+    assert np.allclose(np.linalg.norm(rows[:, 1:5], axis=1), 1.0, atol=1e-4)
+    assert rows[-1, 0] - rows[0, 0] == pytest.approx(1.0, abs=0.006)
+
+
+def test_config_file_and_flags_override(tmp, trace3):
+    cfg = tmp / "orientd.conf"
+    cfg.write_text("# orientd test config\nimu = sim\ntrace = %s\nfast = yes\nport = -\nout-rate = 100\n"
+                   "content = euler,bias\nmode = 9d\nsamples = 1\n" % trace3)
+    p = subprocess.run([str(ORIENTD), "--config", str(cfg), "--count", "10", "--out-rate", "40"],
+                       capture_output=True, timeout=60)
+    assert p.returncode == 0, p.stderr.decode()
+    dec, msgs = decode(p.stdout)
+    ori = by_type(msgs, P.Orientation)
+    assert len(ori) == 10 and all(o.content == 3 and o.mode == 2 for o in ori)
+    assert np.all(np.diff([o.t_us for o in ori]) == 25000)  # --out-rate 40 on the command line wins
+    assert len(by_type(msgs, P.Sample)) == 10
+    bad = tmp / "bad.conf"
+    bad.write_text("imu = sim\n\ncolour = blue\n")
+    p = subprocess.run([str(ORIENTD), "--config", str(bad)], capture_output=True, timeout=30, text=True)
+    assert p.returncode == 2 and p.stderr.strip() == "orientd: %s:3: unknown key 'colour'" % bad
+
+
+@pytest.mark.parametrize("args, code, message", [
+    (["--imu", "sim", "--trace", "/nonexistent/x.csv"], 1, "/nonexistent/x.csv"),
+    (["--imu", "sim"], 1, "--trace"),
+    (["--imu", "bogus"], 1, "not a supported part"),
+    (["--imu", "mpu9250", "--bus", "/nonexistent/i2c-9"], 1, "No such file"),
+    (["--imu", "mpu9250", "--bus", "/dev/null"], 1, "I2C_FUNCS"),
+    (["--imu", "sim", "--rate", "fast"], 2, "--rate"),
+    (["--imu", "sim", "--mode", "12d"], 2, "--mode"),
+    (["--imu", "sim", "--addr", "0x99"], 2, "--addr"),
+    (["--imu", "sim", "--frobnicate"], 2, "unknown option"),
+    (["--port"], 2, "missing value"),
+])
+def test_bad_input_clear_error(args, code, message):
+    p = subprocess.run([str(ORIENTD), *args], capture_output=True, timeout=30, text=True)
+    assert p.returncode == code, (p.returncode, p.stderr)
+    lines = p.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("orientd: ") and message in lines[0], p.stderr
+    assert "Traceback" not in p.stderr and "Sanitizer" not in p.stderr
+
+
+def test_bad_port_and_baud(tmp, trace3):
+    p = subprocess.run([str(ORIENTD), "--imu", "sim", "--trace", str(trace3), "--port", str(trace3)],
+                       capture_output=True, timeout=30, text=True)
+    assert p.returncode == 1 and "not a terminal" in p.stderr
+    master, slave = os.openpty()
+    try:
+        p = subprocess.run([str(ORIENTD), "--imu", "sim", "--trace", str(trace3), "--port", os.ttyname(slave),
+                            "--baud", "12345"], capture_output=True, timeout=30, text=True)
+        assert p.returncode == 1 and "unsupported baud rate 12345" in p.stderr
+    finally:
+        os.close(master)
+        os.close(slave)
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
+def test_signal_shutdown_restores_tty(trace_long, sig):
+    """A tty given by path: raw while streaming at 921600 baud, restored after SIGTERM/SIGINT; exit 0, and the
+    stream ends at a frame boundary."""
+    master, slave = os.openpty()
+    try:
+        before = termios.tcgetattr(slave)
+        assert before[3] & termios.ICANON  # a fresh pty is in canonical (cooked) mode
+        os.set_blocking(master, False)
+        p = start(["--imu", "sim", "--trace", trace_long, "--port", os.ttyname(slave), "--baud", "921600",
+                   "--realtime", "--content", "all"])
+        data = read_fd(master, p, until=lambda b: len(b) > 20000, seconds=20)
+        during = termios.tcgetattr(slave)
+        assert not during[3] & (termios.ICANON | termios.ECHO), "port not in raw mode"
+        assert during[4] == termios.B921600 and during[5] == termios.B921600
+        assert p.poll() is None
+        p.send_signal(sig)
+        data += read_fd(master, p, seconds=10)
+        assert p.wait(10) == 0
+        data += read_fd(master, p, seconds=0.2)
+        after = termios.tcgetattr(slave)
+        assert after == before, "tty settings not restored"
+    finally:
+        if p.poll() is None:
+            p.kill()
+        os.close(master)
+        os.close(slave)
+    assert "signal received" in p.stderr.read().decode()
+    dec, msgs = decode(data)
+    assert dec.pending == 0, "partial frame at the end of the stream"
+    assert dec.counters.rejected == 0 and dec.counters.dropped_frames == 0, dec.counters.as_dict()
+    assert len(by_type(msgs, P.Orientation)) > 100
+
+
+def test_commands_on_the_port(tmp, trace_long):
+    """Commands on the same pty: replies with the command's seq, state changes, errors for bad commands."""
+    link = tmp / "pty_cmd"
+    p = start(["--imu", "sim", "--trace", trace_long, "--port", "pty", "--pty-link", link, "--realtime",
+               "--out-rate", "100"])
+    enc = P.Encoder(seq=1000)
+    dec = P.Decoder()
+    msgs = []
+    try:
+        wait_for(link, p)
+        fd = open_pty_reader(link)
+
+        def pump(seconds):
+            msgs.extend(dec.feed(read_fd(fd, p, seconds=seconds)))
+
+        def command(cmd, args=b""):
+            seq = enc.seq
+            os.write(fd, enc.command(cmd, args))
+            end = time.monotonic() + 5
+            while time.monotonic() < end:
+                pump(0.05)
+                for m in msgs:
+                    if isinstance(m, P.Reply) and m.cmd_seq == seq:
+                        return m
+            raise AssertionError("no reply to command 0x%02x" % cmd)
+
+        pump(0.3)
+        r = command(P.CMD_GET_VERSION)
+        assert r.ok and r.results[0] == 1 and r.results[4:11] == b"mpu9250"
+        r = command(P.CMD_SET_RATE, struct.pack("<f", 50.0))
+        assert r.ok and struct.unpack("<f", r.results)[0] == 50.0
+        r = command(P.CMD_GET_CONFIG)
+        mode, content, samples, _, rate, sensor_rate = struct.unpack_from("<BBBBff", r.results)
+        assert r.ok and (mode, rate, sensor_rate) == (1, 50.0, 1000.0)
+        mark = len(msgs)
+        pump(0.5)
+        t = [m.t_us for m in msgs[mark:] if isinstance(m, P.Orientation)]
+        assert len(t) > 10 and np.all(np.diff(t) == 20000), "SET_RATE 50 not in effect"
+        r = command(P.CMD_SET_RATE, struct.pack("<f", 5000.0))
+        assert r.status == 2  # BAD_ARGUMENT: above the sensor rate
+        r = command(0x7E)
+        assert r.status == 1  # UNKNOWN_COMMAND
+        r = command(P.CMD_SET_MODE, b"\x05")
+        assert r.status == 2
+        os.write(fd, b"\x13\x37garbage\x00")  # a frame with bad COBS/CRC: counted, no reply
+        r = command(P.CMD_STOP)
+        assert r.ok
+        pump(0.2)
+        mark = len(msgs)
+        pump(0.5)
+        assert not [m for m in msgs[mark:] if isinstance(m, P.Orientation)], "frames after STOP"
+        r = command(P.CMD_GET_STATUS)
+        st = P._status_from(r.seq, r.t_us, r.results)
+        assert r.ok and st.streaming == 0 and st.cmd_rejected == 3 and st.cmd_crc_errors == 1
+        r = command(P.CMD_START)
+        assert r.ok
+        pump(0.3)
+        assert [m for m in msgs[-60:] if isinstance(m, P.Orientation)], "no frames after START"
+        p.send_signal(signal.SIGTERM)
+        pump(2)
+        assert p.wait(10) == 0
+        os.close(fd)
+    finally:
+        if p.poll() is None:
+            p.kill()
+    assert dec.counters.rejected == 0 and dec.counters.dropped_frames == 0, dec.counters.as_dict()
+
+
+def test_slow_reader_drops_whole_frames(tmp, trace_long):
+    """1 kHz of full frames + samples into a pty nobody reads for a while: whole frames are dropped and counted,
+    and what the late reader gets decodes without a single bad frame."""
+    link = tmp / "pty_slow"
+    p = start(["--imu", "sim", "--trace", trace_long, "--port", "pty", "--pty-link", link, "--realtime",
+               "--content", "all", "--samples", "--duration", "2.5", "--status-period", "200"])
+    try:
+        wait_for(link, p)
+        time.sleep(1.2)  # nobody reads: the pty buffer and orientd's ring fill up
+        fd = open_pty_reader(link)
+        data = read_fd(fd, p, seconds=20)
+        os.close(fd)
+        assert p.wait(10) == 0
+    finally:
+        if p.poll() is None:
+            p.kill()
+    dec, msgs = decode(data)
+    c = dec.counters
+    assert c.rejected == 0 and c.garbage_bytes == 0, c.as_dict()
+    assert c.dropped_frames > 100, "expected gaps from frames dropped while nobody read"
+    status = by_type(msgs, P.Status)
+    assert status and status[-1].tx_dropped_frames > 100
+    # Frames lost in orientd are exactly the gaps the receiver sees (nothing else is lost).
+    assert c.dropped_frames <= status[-1].tx_dropped_frames + 1
+
+
+def test_systemd_notify(tmp, trace3):
+    """READY=1 at start, WATCHDOG=1 while samples flow, STOPPING=1 at the end (sd_notify protocol, no libsystemd)."""
+    import socket
+    path = str(tmp / "notify.sock")
+    s = socket.socket(socket.AF_UNIX, socket.SOCK_DGRAM)
+    s.bind(path)
+    s.settimeout(5)
+    try:
+        env = dict(os.environ, NOTIFY_SOCKET=path, WATCHDOG_USEC="200000")
+        p = subprocess.run([str(ORIENTD), "--imu", "sim", "--trace", str(trace3), "--port", "-", "--realtime",
+                            "--duration", "1.0"], capture_output=True, timeout=60, env=env)
+        assert p.returncode == 0, p.stderr.decode()
+        got = []
+        s.settimeout(0.5)
+        try:
+            while True:
+                got.append(s.recv(256).decode())
+        except socket.timeout:
+            pass
+    finally:
+        s.close()
+    assert got[0] == "READY=1" and got[-1] == "STOPPING=1", got
+    assert 6 <= got.count("WATCHDOG=1") <= 15, got  # every 100 ms over about 1 s
