@@ -57,7 +57,6 @@ static void measure(sim_ak *a, int64_t t) {
 static void ak_advance(simdev *d, int64_t now) {
     sim_ak *a = A(d);
     if (!a->tick.on) return;
-    sim_ticker_catchup(&a->tick, now);
     for (int64_t t = sim_ticker_next(&a->tick); t <= now; t = sim_ticker_next(&a->tick)) {
         a->tick.k++;
         measure(a, t);
@@ -110,6 +109,14 @@ static uint8_t ak_peek(const simdev *d, uint8_t reg) {
     return reg < sizeof a->regs ? a->regs[reg] : 0;
 }
 
+static int64_t dev_next_tick(const simdev *d) {
+    return sim_ticker_due(&((const sim_ak *)d)->tick);
+}
+
+static void dev_catchup(simdev *d, int64_t now) {
+    sim_ticker_catchup(&((sim_ak *)d)->tick, now);
+}
+
 simdev *sim_ak8963_create(simimu *board, simdev *mpu) {
     sim_ak *a = calloc(1, sizeof *a);
     if (!a) return NULL;
@@ -122,6 +129,8 @@ simdev *sim_ak8963_create(simimu *board, simdev *mpu) {
     a->dev.board = board;
     a->dev.read = ak_read;
     a->dev.write = ak_write;
+    a->dev.next_tick = dev_next_tick;
+    a->dev.catchup = dev_catchup;
     a->dev.advance = ak_advance;
     a->dev.visible = ak_visible;
     a->dev.reset = ak_reset;

@@ -153,7 +153,6 @@ static void sample(sim_icm *m, int64_t t) {
 static void icm_advance(simdev *d, int64_t now) {
     sim_icm *m = I(d);
     if (!m->tick.on) return;
-    sim_ticker_catchup(&m->tick, now);
     for (int64_t t = sim_ticker_next(&m->tick); t <= now; t = sim_ticker_next(&m->tick)) {
         m->tick.k++;
         sample(m, t);
@@ -243,6 +242,14 @@ static void icm_overflow(simdev *d) {
 
 static uint8_t icm_peek(const simdev *d, uint8_t reg) { return CI(d)->regs[reg & 0x7F]; }
 
+static int64_t dev_next_tick(const simdev *d) {
+    return sim_ticker_due(&((const sim_icm *)d)->tick);
+}
+
+static void dev_catchup(simdev *d, int64_t now) {
+    sim_ticker_catchup(&((sim_icm *)d)->tick, now);
+}
+
 simdev *sim_icm42688_create(simimu *board, uint8_t addr) {
     sim_icm *m = calloc(1, sizeof *m);
     if (!m) return NULL;
@@ -253,6 +260,8 @@ simdev *sim_icm42688_create(simimu *board, uint8_t addr) {
     m->dev.board = board;
     m->dev.read = icm_read;
     m->dev.write = icm_write;
+    m->dev.next_tick = dev_next_tick;
+    m->dev.catchup = dev_catchup;
     m->dev.advance = icm_advance;
     m->dev.reset = icm_reset;
     m->dev.line = icm_line;

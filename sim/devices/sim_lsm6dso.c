@@ -152,8 +152,6 @@ static void accel_tick(sim_lsm *m, int64_t t, uint64_t k, bool new_slot) {
 
 static void lsm_advance(simdev *d, int64_t now) {
     sim_lsm *m = L(d);
-    sim_ticker_catchup(&m->tick_g, now);
-    sim_ticker_catchup(&m->tick_xl, now);
     for (;;) {
         int64_t tg = m->tick_g.on ? sim_ticker_next(&m->tick_g) : INT64_MAX;
         int64_t ta = m->tick_xl.on ? sim_ticker_next(&m->tick_xl) : INT64_MAX;
@@ -273,6 +271,16 @@ static void lsm_overflow(simdev *d) {
 
 static uint8_t lsm_peek(const simdev *d, uint8_t reg) { return CL(d)->regs[reg & 0x7F]; }
 
+static int64_t dev_next_tick(const simdev *d) {
+    int64_t a = sim_ticker_due(&((const sim_lsm *)d)->tick_g), b = sim_ticker_due(&((const sim_lsm *)d)->tick_xl);
+    return a < b ? a : b;
+}
+
+static void dev_catchup(simdev *d, int64_t now) {
+    sim_ticker_catchup(&((sim_lsm *)d)->tick_g, now);
+    sim_ticker_catchup(&((sim_lsm *)d)->tick_xl, now);
+}
+
 simdev *sim_lsm6dso_create(simimu *board, uint8_t addr) {
     sim_lsm *m = calloc(1, sizeof *m);
     if (!m) return NULL;
@@ -283,6 +291,8 @@ simdev *sim_lsm6dso_create(simimu *board, uint8_t addr) {
     m->dev.board = board;
     m->dev.read = lsm_read;
     m->dev.write = lsm_write;
+    m->dev.next_tick = dev_next_tick;
+    m->dev.catchup = dev_catchup;
     m->dev.advance = lsm_advance;
     m->dev.reset = lsm_reset;
     m->dev.line = lsm_line;

@@ -174,7 +174,6 @@ static void qmc_write(simdev *d, uint8_t reg, const uint8_t *buf, size_t len) {
 static void mag_advance(simdev *d, int64_t now) {
     sim_mag *g = G(d);
     if (!g->tick.on) return;
-    sim_ticker_catchup(&g->tick, now);
     for (int64_t t = sim_ticker_next(&g->tick); g->tick.on && t <= now; t = sim_ticker_next(&g->tick)) {
         g->tick.k++;
         if (g->qmc)
@@ -189,6 +188,14 @@ static uint8_t mag_peek(const simdev *d, uint8_t reg) {
     return reg < sizeof g->regs ? g->regs[reg] : 0;
 }
 
+static int64_t dev_next_tick(const simdev *d) {
+    return sim_ticker_due(&((const sim_mag *)d)->tick);
+}
+
+static void dev_catchup(simdev *d, int64_t now) {
+    sim_ticker_catchup(&((sim_mag *)d)->tick, now);
+}
+
 static simdev *mag_create(simimu *board, uint8_t addr, bool qmc) {
     sim_mag *g = calloc(1, sizeof *g);
     if (!g) return NULL;
@@ -198,6 +205,8 @@ static simdev *mag_create(simimu *board, uint8_t addr, bool qmc) {
     g->dev.board = board;
     g->dev.read = qmc ? qmc_read : lis_read;
     g->dev.write = qmc ? qmc_write : lis_write;
+    g->dev.next_tick = dev_next_tick;
+    g->dev.catchup = dev_catchup;
     g->dev.advance = mag_advance;
     g->dev.reset = qmc ? qmc_reset : lis_reset;
     g->dev.peek = mag_peek;

@@ -148,7 +148,6 @@ static void sample(sim_mpu *m, int64_t tns) {
 static void mpu_advance(simdev *d, int64_t now) {
     sim_mpu *m = M(d);
     if (!m->tick.on) return;
-    sim_ticker_catchup(&m->tick, now);
     for (int64_t t = sim_ticker_next(&m->tick); t <= now; t = sim_ticker_next(&m->tick)) {
         m->tick.k++;
         sample(m, t);
@@ -251,6 +250,14 @@ bool sim_mpu_bypass(const simdev *mpu) {
     return (m->regs[R_INT_PIN_CFG] & 0x02) && !(m->regs[R_USER_CTRL] & 0x20);
 }
 
+static int64_t dev_next_tick(const simdev *d) {
+    return sim_ticker_due(&((const sim_mpu *)d)->tick);
+}
+
+static void dev_catchup(simdev *d, int64_t now) {
+    sim_ticker_catchup(&((sim_mpu *)d)->tick, now);
+}
+
 simdev *sim_mpu_create(simimu *board, uint8_t addr, int variant) {
     sim_mpu *m = calloc(1, sizeof *m);
     if (!m) return NULL;
@@ -261,6 +268,8 @@ simdev *sim_mpu_create(simimu *board, uint8_t addr, int variant) {
     m->dev.board = board;
     m->dev.read = mpu_read;
     m->dev.write = mpu_write;
+    m->dev.next_tick = dev_next_tick;
+    m->dev.catchup = dev_catchup;
     m->dev.advance = mpu_advance;
     m->dev.reset = mpu_reset;
     m->dev.line = mpu_line;

@@ -24,6 +24,8 @@ int64_t sim_ticker_next(const sim_ticker *t) {
     return t->anchor + (int64_t)llround((double)(t->k + 1) * t->period_ns);
 }
 
+int64_t sim_ticker_due(const sim_ticker *t) { return t->on ? sim_ticker_next(t) : INT64_MAX; }
+
 void sim_ticker_catchup(sim_ticker *t, int64_t now) {
     if (!t->on || now < sim_ticker_next(t)) return;
     double due = floor((double)(now - t->anchor) / t->period_ns); /* last tick index <= now */

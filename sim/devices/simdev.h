@@ -22,7 +22,9 @@ struct simdev {
     /* Serve len bytes from reg (auto-increment per the part). */
     void (*read)(simdev *d, uint8_t reg, uint8_t *buf, size_t len);
     void (*write)(simdev *d, uint8_t reg, const uint8_t *buf, size_t len);
-    void (*advance)(simdev *d, int64_t now_ns);
+    void (*advance)(simdev *d, int64_t now_ns);     /* produce every sample due up to now_ns */
+    int64_t (*next_tick)(const simdev *d);           /* time of the next sample (INT64_MAX: none) */
+    void (*catchup)(simdev *d, int64_t now_ns);      /* skip ahead to SIM_MAX_CATCHUP samples before now */
     bool (*visible)(const simdev *d);              /* NULL: always on the bus */
     void (*reset)(simdev *d);                      /* power-on defaults */
     int (*line)(const simdev *d, int64_t now_ns);  /* INT1 level; NULL: no line */
@@ -51,6 +53,8 @@ void sim_ticker_stop(sim_ticker *t);
 int64_t sim_ticker_next(const sim_ticker *t);  /* time of the next tick (on only) */
 /* Skip ahead so that at most SIM_MAX_CATCHUP ticks remain up to now. */
 void sim_ticker_catchup(sim_ticker *t, int64_t now);
+/* Next tick time, INT64_MAX when off. */
+int64_t sim_ticker_due(const sim_ticker *t);
 
 /* First-order low-pass per axis; fc <= 0 or >= fs: pass-through. */
 typedef struct {

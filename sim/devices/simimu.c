@@ -58,10 +58,26 @@ void sim_input(simimu *s, double t, orient_sim_input *out) {
     *out = s->last;
 }
 
+/* Samples of all devices are produced in time order (the source sees non-decreasing t, which keeps a
+ * streaming source simple), the clock standing at each sample while it is made. */
 static void advance_to(simimu *s, int64_t t) {
     if (t < s->now_ns) return;
+    for (int i = 0; i < s->ndev; i++) s->dev[i]->catchup(s->dev[i], t);
+    for (;;) {
+        simdev *first = NULL;
+        int64_t due = INT64_MAX;
+        for (int i = 0; i < s->ndev; i++) {
+            int64_t d = s->dev[i]->next_tick(s->dev[i]);
+            if (d < due) {
+                due = d;
+                first = s->dev[i];
+            }
+        }
+        if (!first || due > t) break;
+        if (due > s->now_ns) s->now_ns = due;
+        first->advance(first, due);
+    }
     s->now_ns = t;
-    for (int i = 0; i < s->ndev; i++) s->dev[i]->advance(s->dev[i], t);
 }
 
 static bool take(uint32_t *left, bool forever) {

@@ -18,7 +18,8 @@
  * real time), and the host advances it with simimu_advance. Nothing here reads a real clock.
  *
  * Samples: the device's sample at simulated time t is what the source callback returns for t. The
- * callback sees sample times in increasing order (one call per ODR tick per sensor). orient_sim_table
+ * callback sees sample times in non-decreasing order across all devices of the board (one call per
+ * sample of each sensor, at its sample time). orient_sim_table
  * below is a ready source: a zero-order hold (the latest row at or before t) over an array of rows.
  *
  * Simplifications (the rest follows the datasheets cited in firmware/drivers/<part>.h):

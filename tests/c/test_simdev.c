@@ -348,6 +348,49 @@ static void test_faults_raw(void) {
     simimu_destroy(s);
 }
 
+typedef struct {
+    double last;
+    long calls, backwards;
+} order_src;
+
+static int order_source(void *ctx, double t, orient_sim_input *out) {
+    order_src *o = ctx;
+    if (o->calls++ && t < o->last) o->backwards++;
+    o->last = t;
+    memset(out, 0, sizeof *out);
+    out->acc.z = (orient_real)9.80665;
+    out->has_mag = true;
+    out->mag.x = 20;
+    out->temp_c = 25;
+    return 1;
+}
+
+/* With two devices (IMU and magnetometer at their own rates) the source still sees time in order. */
+static void test_source_order(void) {
+    const char *names[] = {"mpu9250", "lsm6dso", "icm42688+qmc5883l"};
+    for (int b = 0; b < 3; b++) {
+        order_src o = {0, 0, 0};
+        simimu *s = simimu_create(names[b], order_source, &o);
+        if (b == 0) { /* MPU at 1 kHz + AK8963 at 100 Hz */
+            wr1(s, 0x68, 0x1A, 0x01);
+            wr1(s, 0x68, 0x37, 0x02);
+            wr1(s, 0x0C, 0x0A, 0x16);
+        } else if (b == 1) { /* 833 Hz + LIS3MDL 80 Hz */
+            wr1(s, 0x6A, 0x10, 0x70);
+            wr1(s, 0x6A, 0x11, 0x70);
+            wr1(s, 0x1C, 0x20, 0x7C);
+            wr1(s, 0x1C, 0x22, 0x00);
+        } else { /* 1 kHz + QMC5883L 200 Hz */
+            wr1(s, 0x68, 0x4E, 0x0F);
+            wr1(s, 0x0D, 0x09, 0x0D);
+        }
+        for (int i = 0; i < 20; i++) simimu_advance(s, simimu_time(s) + 0.0537);
+        simimu_advance(s, simimu_time(s) + 3.0);
+        CHECK_MSG(o.calls > 1000 && o.backwards == 0, "%s: %ld calls, %ld backwards", names[b], o.calls, o.backwards);
+        simimu_destroy(s);
+    }
+}
+
 int main(void) {
     test_create_and_clock();
     test_mpu_defaults_and_bypass();
@@ -356,6 +399,7 @@ int main(void) {
     test_mags();
     test_quantization_and_lpf();
     test_table_source();
+    test_source_order();
     test_faults_raw();
     return check_report("test_simdev");
 }

@@ -306,6 +306,13 @@ def test_send_commands_replies_and_timeout(capsys):
         pty.close()
 
 
+def test_send_on_a_capture_file_is_refused(tmp_path, capsys):
+    cap = tmp_path / "cap.bin"
+    cap.write_bytes(_stream(3)[0])
+    assert main(["send", "-i", str(cap), "version"]) == 2
+    assert "cannot send" in capsys.readouterr().err
+
+
 def test_send_to_silent_port_says_so(capsys):
     pty = _Pty()
     try:

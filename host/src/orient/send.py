@@ -10,7 +10,7 @@ import time
 from typing import Optional, Sequence, TextIO
 
 from orient import protocol as P
-from orient.link import EndOfStream, Link
+from orient.link import EndOfStream, Link, LinkError
 from orient.protocol import Decoder, Encoder, Reply
 
 # Names a person types, mapped to the protocol's command names.
@@ -67,7 +67,8 @@ def format_reply(r: Reply) -> str:
 
 def run_send(link: Link, command: str, values: Sequence[str], timeout: Optional[float] = None,
              out: Optional[TextIO] = None) -> int:
-    """Exit code: 0 every reply OK, 1 a reply with an error status, 2 bad command line, 3 no reply."""
+    """Exit code: 0 every reply OK, 1 a reply with an error status, 2 bad command line or a link that cannot
+    send (a file), 3 no reply."""
     out = out or sys.stdout
     key = command.strip().lower().replace("-", "_")
     key = ALIASES.get(key, key)
@@ -94,6 +95,9 @@ def run_send(link: Link, command: str, values: Sequence[str], timeout: Optional[
             except NoReply as e:
                 print(f"orient send: {e}", file=sys.stderr)
                 return 3
+            except LinkError as e:
+                print(f"orient send: {e}", file=sys.stderr)
+                return 2
             print(format_reply(r), file=out)
             if not r.ok:
                 rc = 1
