@@ -67,6 +67,7 @@ typedef struct {
     size_t nrows;
     orient_sim_table table;
     double t_offset; /* timeline = simulated time + t_offset (the trace's first t, so that frame times are trace times) */
+    double t_end;       /* timeline time of the trace's last row */
     orient_quat *truth; /* per row, where the trace has truth (w = NAN where not) */
     bool have_truth;
     orient_i2c i2c;
@@ -89,7 +90,8 @@ typedef struct {
     uint16_t seq;
     /* counters */
     uint64_t samples, outputs;
-    uint32_t dropped_samples, missed_irq, bus_errors;
+    uint32_t dropped_samples, missed_irq;
+    uint64_t last_error_log_us;
     double last_t, first_t;
     bool have_t;
     uint64_t start_us;
@@ -100,6 +102,7 @@ typedef struct {
     uint64_t wd_samples;    /* samples at the last watchdog ping: no new samples, no ping */
     bool gyro_init_pending; /* --mode gyro in the simulation: start from the truth at the next sample */
     bool done;
+    bool trace_ended; /* simulation: no more trace data */
     int exit_code;
 } orientd;
 
@@ -182,7 +185,8 @@ static void build_status(const orientd *d, orient_msg_status *s)
     s->tx_dropped_frames = (uint32_t)d->port.tx_dropped_frames;
     s->cmd_crc_errors = d->cmd.crc_errors;
     s->cmd_rejected = d->cmd.rejected;
-    s->bus_errors = d->bus_errors + (st ? st->bus_errors : 0);
+    /* Transfers that failed after retries: the i2c port's count on hardware, the driver's over the simulated bus. */
+    s->bus_errors = d->sim ? (st ? st->bus_errors : 0) : d->i2c.errors;
     s->est_flags = (uint16_t)orient_ahrs_flags(&d->ahrs);
     s->mode = d->cmd.cfg.mode;
     s->streaming = d->cmd.cfg.streaming ? 1 : 0;
@@ -345,7 +349,13 @@ static void service_port(orientd *d)
     if (d->opt.format != ORIENTD_FORMAT_BINARY) return; /* commands are not accepted in text mode */
     for (int rounds = 0; rounds < 16; rounds++) {
         ssize_t n = orient_serial_read(&d->port, buf, sizeof buf);
-        if (n <= 0) break;
+        if (n < 0) {
+            /* stdin at end of file (no more commands), or a read error: stop reading, keep streaming. */
+            if (d->port.kind != ORIENT_PORT_STDIO) logmsg("commands: %s; no longer reading commands", d->port.error);
+            d->port.rfd = -1;
+            break;
+        }
+        if (n == 0) break;
         for (ssize_t i = 0; i < n; i++) {
             orient_message m;
             orient_frame_result r = orient_decoder_push(&d->dec, buf[i], &m);
@@ -383,6 +393,10 @@ static void maybe_status(orientd *d)
 static void process_sample(orientd *d, const orient_imu_sample *raw, double t)
 {
     orient_imu_sample cal;
+    if (d->have_t && t - d->last_t > 1.5 * d->period) {
+        /* A gap in the sample times (sensor timestamps, or edges far apart): the samples in between are lost. */
+        d->dropped_samples += (uint32_t)llround((t - d->last_t) / d->period) - 1u;
+    }
     if (d->have_t && !(t > d->last_t)) t = d->last_t + 1e-6; /* keep time strictly increasing for the estimator */
     if (!d->have_t) d->first_t = t;
     d->have_t = true;
@@ -414,32 +428,43 @@ static void process_sample(orientd *d, const orient_imu_sample *raw, double t)
     if (d->opt.duration > 0 && t - d->first_t >= d->opt.duration) d->done = true;
 }
 
-/* Read what the IMU has and timestamp it: the newest sample at t_last, earlier ones one period apart (or by the
- * sensor's own timestamps where it has them). */
+/* Read everything the IMU has (up to MAX_BATCH * 8 samples) and timestamp it: the newest sample at t_last, earlier
+ * ones one period apart (or by the sensor's own timestamps where it has them). */
 static void read_imu(orientd *d, double t_last)
 {
-    orient_imu_sample buf[MAX_BATCH];
-    size_t n = 0;
-    int rc;
+    static orient_imu_sample buf[MAX_BATCH * 8];
+    size_t total = 0;
     for (int rounds = 0; rounds < 8; rounds++) {
-        rc = orient_imu_read(&d->imu, buf, MAX_BATCH, &n);
+        size_t n = 0;
+        int rc = orient_imu_read(&d->imu, buf + total, MAX_BATCH, &n);
+        total += n;
         if (rc == ORIENT_EOVERFLOW) {
             d->dropped_samples++; /* at least one; the driver counts the words it lost in its stats */
             send_text(d, "IMU FIFO overflow: samples lost");
         } else if (rc != ORIENT_OK) {
-            d->bus_errors++;
-            if (!d->sim && d->i2c.error[0]) logmsg("%s (%s)", orient_strerror(rc), d->i2c.error);
-            return;
-        }
-        for (size_t k = 0; k < n && !d->done; k++) {
-            double t;
-            if (buf[n - 1].has_time && buf[k].has_time)
-                t = t_last - (double)(buf[n - 1].time_us - buf[k].time_us) * 1e-6;
-            else
-                t = t_last - (double)(n - 1 - k) * d->period;
-            process_sample(d, &buf[k], t);
+            /* Counted by the bus/driver; said at most once a second so that a dead bus does not flood stderr. */
+            uint64_t now = orient_clock_us();
+            if (now - d->last_error_log_us >= 1000000u) {
+                d->last_error_log_us = now;
+                logmsg("IMU read failed: %s%s%s", orient_strerror(rc), (!d->sim && d->i2c.error[0]) ? ": " : "",
+                       (!d->sim && d->i2c.error[0]) ? d->i2c.error : "");
+            }
+            break;
         }
         if (n < MAX_BATCH) break; /* drained */
+    }
+    for (size_t k = 0; k < total && !d->done; k++) {
+        double t;
+        if (buf[total - 1].has_time && buf[k].has_time)
+            t = t_last - (double)(buf[total - 1].time_us - buf[k].time_us) * 1e-6;
+        else
+            t = t_last - (double)(total - 1 - k) * d->period;
+        if (d->sim && t > d->t_end + 1e-9) {
+            /* Past the trace's last row the simulated part only repeats it: the data has ended. */
+            d->trace_ended = true;
+            break;
+        }
+        process_sample(d, &buf[k], t);
     }
 }
 
@@ -514,6 +539,7 @@ static int load_trace(orientd *d)
     orient_trace_close(&tr);
     d->table.rows = d->rows;
     d->table.n = d->nrows;
+    d->t_end = d->rows[d->nrows - 1].t + d->t_offset;
     return 0;
 }
 
@@ -528,10 +554,11 @@ static int open_imu(orientd *d, orient_imu_part part, uint8_t addr)
         cfg.max_burst = ORIENT_I2C_SMBUS_BLOCK;
         if (!d->i2c.smbus_block) cfg.use_fifo = false;
     }
-    /* The magnetometer: required for 9d; otherwise used when the board has one (SET_MODE 9d may come later). */
+    /* The magnetometer is used when the board has one (SET_MODE 9d may come later); without one the IMU is opened
+     * alone and 9d runs as 6d (said in a TEXT line at start). */
     cfg.use_mag = true;
     rc = orient_imu_open(&d->imu, part, &d->bus, addr, &cfg);
-    if (rc != ORIENT_OK && d->opt.mode != ORIENT_MODE_9D) {
+    if (rc != ORIENT_OK) {
         cfg.use_mag = false;
         rc = orient_imu_open(&d->imu, part, &d->bus, addr, &cfg);
     }
@@ -709,13 +736,7 @@ static short poll_port(orientd *d, int timeout_ms, int extra)
         p[n++].revents = 0;
     }
     if (poll(p, (nfds_t)n, timeout_ms) < 0) return 0; /* EINTR: the loop checks g_stop */
-    for (int i = 0; i < n; i++) {
-        /* stdin at EOF polls readable forever: stop watching it so that the loop does not spin. */
-        if (i != ie && p[i].fd == d->port.rfd && (p[i].revents & (POLLHUP | POLLERR | POLLNVAL)) &&
-            d->port.kind == ORIENT_PORT_STDIO)
-            d->port.rfd = -1;
-    }
-    service_port(d);
+    service_port(d); /* also notices stdin at end of file, which would otherwise poll readable forever */
     return ie >= 0 ? p[ie].revents : 0;
 }
 
@@ -745,7 +766,8 @@ static void run_sim(orientd *d)
         simimu_advance(d->simdev, tn);
         read_imu(d, tn + d->t_offset);
         maybe_status(d);
-        if (simimu_source_ended(d->simdev)) {
+        if (simimu_source_ended(d->simdev)) d->trace_ended = true;
+        if (d->trace_ended) {
             send_text(d, "trace %s ended after %llu samples", d->opt.trace, (unsigned long long)d->samples);
             break;
         }

@@ -3,32 +3,40 @@
 
 #include <math.h>
 
+/* The bus's own code where it is one of ours (ORIENT_EBUS, ORIENT_EIO, ...), else ORIENT_EBUS. */
+static int bus_error(int rc) { return rc < 0 && rc >= ORIENT_ESTATE ? rc : ORIENT_EBUS; }
+
 int orient_drv_read_once(orient_imu *imu, uint8_t addr, uint8_t reg, uint8_t *buf, size_t len) {
     const orient_bus *b = &imu->fixed.bus;
     int rc = b->read_reg(b->handle, addr, reg, buf, len);
     if (rc != ORIENT_OK) {
         imu->state.stats.bus_errors++;
-        return ORIENT_EBUS;
+        return bus_error(rc);
     }
     return ORIENT_OK;
 }
 
 int orient_drv_read(orient_imu *imu, uint8_t addr, uint8_t reg, uint8_t *buf, size_t len) {
+    int rc = ORIENT_EBUS;
     for (unsigned attempt = 0; attempt < ORIENT_DRV_TRIES; attempt++) {
         if (attempt > 0) orient_drv_delay(imu, ORIENT_DRV_RETRY_PAUSE_US);
-        if (orient_drv_read_once(imu, addr, reg, buf, len) == ORIENT_OK) return ORIENT_OK;
+        rc = orient_drv_read_once(imu, addr, reg, buf, len);
+        if (rc == ORIENT_OK) return ORIENT_OK;
     }
-    return ORIENT_EBUS;
+    return rc;
 }
 
 int orient_drv_write(orient_imu *imu, uint8_t addr, uint8_t reg, uint8_t val) {
     const orient_bus *b = &imu->fixed.bus;
+    int rc = ORIENT_EBUS;
     for (unsigned attempt = 0; attempt < ORIENT_DRV_TRIES; attempt++) {
         if (attempt > 0) orient_drv_delay(imu, ORIENT_DRV_RETRY_PAUSE_US);
-        if (b->write_reg(b->handle, addr, reg, &val, 1) == ORIENT_OK) return ORIENT_OK;
+        rc = b->write_reg(b->handle, addr, reg, &val, 1);
+        if (rc == ORIENT_OK) return ORIENT_OK;
         imu->state.stats.bus_errors++;
+        rc = bus_error(rc);
     }
-    return ORIENT_EBUS;
+    return rc;
 }
 
 int orient_drv_write_verify(orient_imu *imu, uint8_t addr, uint8_t reg, uint8_t val, uint8_t mask) {

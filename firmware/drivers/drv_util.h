@@ -2,7 +2,8 @@
  * drv_util.h - helpers shared by the part drivers in this folder (not a public interface).
  *
  * Every transfer goes through these wrappers: a failed transfer is retried at most ORIENT_DRV_TRIES times
- * in all (with a short pause) and then reported as ORIENT_EBUS, so a part that keeps NACKing is reported,
+ * in all (with a short pause) and then reported (the bus's own ORIENT_E* code, ORIENT_EBUS for anything
+ * else), so a part that keeps NACKing is reported,
  * never retried forever. FIFO data reads are NOT retried: a failed FIFO read may already have popped bytes,
  * so the caller realigns by resetting the FIFO instead.
  */

@@ -16,7 +16,6 @@ static const orient_real accel_lsb[4] = {16384, 8192, 4096, 2048};
 static const orient_real bw_div[8] = {2, 4, 5, 8, 10, 16, 20, 40};
 
 static int fifo_flush(orient_imu *imu) {
-    imu->state.ts_valid = false;
     int rc = orient_drv_write(imu, imu->fixed.addr, ICM42688_REG_SIGNAL_PATH_RESET, ICM42688_FIFO_FLUSH);
     orient_drv_delay(imu, 10);
     return rc;
@@ -90,8 +89,7 @@ int orient_icm42688_open(orient_imu *imu) {
     f->record_bytes = ICM42688_PACKET_BYTES;
     f->fifo_bytes = ICM42688_FIFO_BYTES;
     f->burst = orient_drv_burst(c, ICM42688_PACKET_BYTES);
-    imu->state.ts_valid = false;
-    return ORIENT_OK;
+    return ORIENT_OK; /* the timestamp unwrapping state starts at orient_imu_open (zeroed state) */
 }
 
 /* Extend the 16-bit packet timestamp; returns the unwrapped sensor time in us. */
@@ -134,8 +132,23 @@ int orient_icm42688_read_raw(orient_imu *imu, orient_imu_raw *out, size_t max, s
     size_t count = (size_t)((unsigned)cnt[0] << 8 | cnt[1]);
     if (count > ICM42688_FIFO_BYTES) count = ICM42688_FIFO_BYTES;
     size_t pk = count / ICM42688_PACKET_BYTES;
+    size_t per = f->burst / ICM42688_PACKET_BYTES;
+    if (overflow && pk > max) {
+        /* The FIFO is about to be flushed: skip its oldest packets, return the newest. */
+        size_t skip = pk - max, gone = 0;
+        while (gone < skip) {
+            size_t take = skip - gone < per ? skip - gone : per;
+            if ((rc = orient_drv_read_once(imu, a, ICM42688_REG_FIFO_DATA, buf, take * ICM42688_PACKET_BYTES)) !=
+                ORIENT_OK) {
+                (void)fifo_flush(imu);
+                return rc;
+            }
+            gone += take;
+        }
+        imu->state.stats.dropped += (uint32_t)skip;
+    }
     if (pk > max) pk = max;
-    size_t done = 0, got = 0, per = f->burst / ICM42688_PACKET_BYTES;
+    size_t done = 0, got = 0;
     while (done < pk) {
         size_t take = pk - done < per ? pk - done : per;
         if ((rc = orient_drv_read_once(imu, a, ICM42688_REG_FIFO_DATA, buf, take * ICM42688_PACKET_BYTES)) !=
@@ -143,7 +156,7 @@ int orient_icm42688_read_raw(orient_imu *imu, orient_imu_raw *out, size_t max, s
             imu->state.stats.dropped += (uint32_t)(pk - done);
             *n = got;
             (void)fifo_flush(imu);
-            return ORIENT_EBUS;
+            return rc;
         }
         for (size_t i = 0; i < take; i++) {
             const uint8_t *p = buf + i * ICM42688_PACKET_BYTES;

@@ -7,7 +7,8 @@
  * The FIFO packet 3 carries the part's own ODR timestamp (16 bits, 1 us or 16 us per count); the driver
  * unwraps it into orient_imu_sample.time_us: a sensor clock independent of the host's, which is what makes
  * this part's timing good. Unwrapping needs consecutive packets less than one wrap apart (65.5 ms at 1 us,
- * 1.05 s at 16 us resolution; the driver uses 16 us below 50 Hz).
+ * 1.05 s at 16 us resolution; the driver uses 16 us below 50 Hz). Across a gap (FIFO overflow or flush)
+ * time_us stays monotonic but may miss whole wraps of the counter.
  */
 #ifndef ORIENT_ICM42688_H
 #define ORIENT_ICM42688_H

@@ -106,16 +106,35 @@ static int mag_open(orient_imu *imu) {
     return ORIENT_OK;
 }
 
+static const char *open_detail(int rc, bool mag) {
+    switch (rc) {
+    case ORIENT_ENODEV:
+        return mag ? "magnetometer: none answered, or its identification did not match"
+                   : "IMU: WHO_AM_I is not the requested part";
+    case ORIENT_ETIMEOUT: return mag ? "magnetometer: reset did not complete" : "IMU: reset did not complete";
+    case ORIENT_EBUS:
+        return mag ? "magnetometer: bus transfer failed, or a register did not read back as written"
+                   : "IMU: bus transfer failed, or a register did not read back as written";
+    default: return mag ? "magnetometer: set-up failed" : "IMU: set-up failed";
+    }
+}
+
 static int configure(orient_imu *imu) {
     int rc = part_open(imu);
-    if (rc != ORIENT_OK) return rc;
-    return mag_open(imu);
+    if (rc != ORIENT_OK) {
+        imu->state.detail = open_detail(rc, false);
+        return rc;
+    }
+    rc = mag_open(imu);
+    if (rc != ORIENT_OK) imu->state.detail = open_detail(rc, true);
+    return rc;
 }
 
 int orient_imu_open(orient_imu *imu, orient_imu_part part, const orient_bus *bus, uint8_t addr,
                     const orient_imu_config *cfg) {
     if (!imu) return ORIENT_EINVAL;
     memset(imu, 0, sizeof *imu);
+    imu->state.detail = "invalid argument (bus, part, address or configuration)";
     if (!bus || !bus->read_reg || !bus->write_reg || addr > 0x7F) return ORIENT_EINVAL;
     if (part == ORIENT_IMU_NONE || (part != ORIENT_IMU_MPU6050 && part != ORIENT_IMU_MPU6500 &&
                                     part != ORIENT_IMU_MPU9250 && part != ORIENT_IMU_LSM6DSO &&
@@ -131,6 +150,7 @@ int orient_imu_open(orient_imu *imu, orient_imu_part part, const orient_bus *bus
     imu->fixed.part = part;
     imu->fixed.addr = addr;
     imu->fixed.cfg = *c;
+    imu->state.detail = "";
     int rc = configure(imu);
     if (rc != ORIENT_OK) return rc;
     imu->state.open = true;
@@ -173,9 +193,13 @@ static int check_reset(orient_imu *imu) {
     if (v == imu->fixed.check_val) return ORIENT_OK;
     imu->state.stats.resets++;
     orient_imu_fixed keep = imu->fixed;
-    orient_imu_stats stats = imu->state.stats;
+    orient_imu_state keep_state = imu->state;
     memset(&imu->state, 0, sizeof imu->state);
-    imu->state.stats = stats;
+    imu->state.detail = "";
+    imu->state.stats = keep_state.stats;
+    imu->state.ts_valid = keep_state.ts_valid; /* sensor time stays monotonic across the reset */
+    imu->state.ts_last = keep_state.ts_last;
+    imu->state.ts_us = keep_state.ts_us;
     rc = configure(imu);
     if (rc != ORIENT_OK) {
         imu->fixed = keep;
@@ -188,11 +212,21 @@ static int check_reset(orient_imu *imu) {
 int orient_imu_read_raw(orient_imu *imu, orient_imu_raw *out, size_t max, size_t *n) {
     if (n) *n = 0;
     if (!imu || !n || (!out && max > 0)) return ORIENT_EINVAL;
-    if (!imu->state.open) return ORIENT_ESTATE;
+    if (!imu->state.open) {
+        imu->state.detail = "not open (never opened, or it failed to come back after resetting itself)";
+        return ORIENT_ESTATE;
+    }
     size_t got = 0;
     int rc = part_read(imu, out, max, &got);
     *n = got;
-    if (rc == ORIENT_OK && got == 0) return check_reset(imu);
+    if (rc == ORIENT_OK && got == 0) {
+        rc = check_reset(imu);
+        if (rc == ORIENT_ESTATE) imu->state.detail = "IMU: found at power-on defaults (it reset itself); configured again";
+        else if (rc != ORIENT_OK && imu->state.detail[0] == '\0') imu->state.detail = "IMU: bus transfer failed";
+        return rc;
+    }
+    if (rc == ORIENT_EOVERFLOW) imu->state.detail = "IMU: FIFO overflow, samples lost (FIFO reset)";
+    else if (rc != ORIENT_OK) imu->state.detail = "IMU: bus transfer failed (FIFO reset where a burst was cut)";
     /* The magnetometer shares the bus: after a failed transfer it is left for the next call. */
     int mrc = (rc == ORIENT_OK || rc == ORIENT_EOVERFLOW) ? mag_poll(imu) : ORIENT_OK;
     if (imu->state.mag_pending && got > 0) { /* the newest reading goes with the newest sample */
@@ -203,7 +237,10 @@ int orient_imu_read_raw(orient_imu *imu, orient_imu_raw *out, size_t max, size_t
         imu->state.stats.mag_samples++;
     }
     imu->state.stats.samples += (uint32_t)got;
-    if (rc == ORIENT_OK) rc = mrc;
+    if (rc == ORIENT_OK && mrc != ORIENT_OK) {
+        rc = mrc;
+        imu->state.detail = "magnetometer: bus transfer failed";
+    }
     return rc;
 }
 
@@ -259,6 +296,9 @@ orient_real orient_imu_mag_rate(const orient_imu *imu) {
     return imu && imu->fixed.mag_part != ORIENT_MAG_NONE ? imu->fixed.mag_rate_hz : 0;
 }
 const orient_imu_stats *orient_imu_get_stats(const orient_imu *imu) { return imu ? &imu->state.stats : NULL; }
+const char *orient_imu_error_detail(const orient_imu *imu) {
+    return imu && imu->state.detail ? imu->state.detail : "";
+}
 
 void orient_imu_close(orient_imu *imu) {
     if (!imu || !imu->state.open) return;

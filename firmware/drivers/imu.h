@@ -91,7 +91,9 @@ int orient_imu_open(orient_imu *imu, orient_imu_part part, const orient_bus *bus
                     const orient_imu_config *cfg);
 /* Read up to max samples (oldest first) into out; *n is the count read. ORIENT_EOVERFLOW reports a FIFO
  * overflow (the FIFO is reset and the samples read before it are still returned).
- * (Driver notes: with any error the *n samples returned are valid, read before it. ORIENT_EBUS: a transfer
+ * (Driver notes: with any error the *n samples returned are valid, read before it. On ORIENT_EOVERFLOW they
+ * are the newest ones, contiguous up to the read (LSM6DSO continuous mode, ICM-42688 stream mode); the
+ * MPU family keeps its oldest records when full, so it returns none. ORIENT_EBUS: a transfer
  * failed ORIENT_DRV_TRIES times, or a FIFO burst failed (the FIFO is then reset). ORIENT_ESTATE: the part
  * had reset itself to power-on defaults; it has been configured again (stats.resets counts it) and the
  * next reads go on normally. A magnetometer reading, when fresh, rides on the newest sample (has_mag).) */
@@ -113,6 +115,9 @@ orient_mag_part orient_imu_mag_part(const orient_imu *imu);
 orient_real orient_imu_mag_rate(const orient_imu *imu);
 const char *orient_mag_part_name(orient_mag_part part);
 const orient_imu_stats *orient_imu_get_stats(const orient_imu *imu);
+/* One static line on where the last failed open or read went wrong ("IMU: WHO_AM_I is not the requested
+ * part", "magnetometer: none answered", ...), "" when none; for messages next to orient_strerror(rc). */
+const char *orient_imu_error_detail(const orient_imu *imu);
 /* Wait (bounded) for a rising edge of the data-ready line, polling read_line (1 high, 0 low, <0 error)
  * every poll_us through the bus delay. ORIENT_ETIMEOUT when no edge comes within timeout_us, e.g. a
  * line stuck high or low (*level_out, if not NULL, tells which level it was stuck at). For boards

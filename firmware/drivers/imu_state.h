@@ -40,6 +40,7 @@ typedef struct {
 /* Changes while reading. */
 typedef struct {
     bool open;
+    const char *detail;          /* static text on the last failure (orient_imu_error_detail) */
     orient_imu_stats stats;
     bool mag_pending;            /* a fresh magnetometer reading not yet attached to a sample */
     int16_t mag_raw[3];

@@ -42,6 +42,11 @@ int orient_lsm6dso_open(orient_imu *imu) {
         ORIENT_OK)
         return rc;
 
+    /* On an I2C bus the MIPI I3C interface is switched off, as ST's reference initialisation does. */
+    if ((rc = orient_drv_write_verify(imu, a, LSM6DSO_REG_CTRL9_XL, 0xE0 | LSM6DSO_CTRL9_I3C_DISABLE, 0xFF)) !=
+        ORIENT_OK)
+        return rc;
+
     size_t oi = orient_drv_nearest(odr_table, 10, c->odr_hz > 0 ? c->odr_hz : 104);
     uint8_t odr = (uint8_t)(oi + 1);
     f->odr_hz = odr_table[oi];
@@ -161,7 +166,24 @@ int orient_lsm6dso_read_raw(orient_imu *imu, orient_imu_raw *out, size_t max, si
     bool overflow = (st[1] & (LSM6DSO_FIFO_OVR_IA | LSM6DSO_FIFO_OVR_LATCHED)) != 0;
     if (level > LSM6DSO_FIFO_WORDS) level = LSM6DSO_FIFO_WORDS;
     size_t words = level < 2 * max ? level : 2 * max; /* two words per sample: never more than max out */
-    size_t done = 0, got = 0, per = f->burst / LSM6DSO_WORD_BYTES;
+    size_t per = f->burst / LSM6DSO_WORD_BYTES;
+    if (overflow && level > words) {
+        /* The FIFO is about to be reset: skip its oldest words so that what is returned is the newest,
+         * contiguous up to now. */
+        size_t skip = level - words, gone = 0;
+        while (gone < skip) {
+            size_t take = skip - gone < per ? skip - gone : per;
+            if ((rc = orient_drv_read_once(imu, a, LSM6DSO_REG_FIFO_DATA_OUT_TAG, buf, take * LSM6DSO_WORD_BYTES)) !=
+                ORIENT_OK) {
+                (void)fifo_restart(imu);
+                return rc;
+            }
+            gone += take;
+        }
+        imu->state.stats.dropped += (uint32_t)skip;
+        imu->state.lsm_have_g = imu->state.lsm_have_a = false;
+    }
+    size_t done = 0, got = 0;
     while (done < words) {
         size_t take = words - done < per ? words - done : per;
         if ((rc = orient_drv_read_once(imu, a, LSM6DSO_REG_FIFO_DATA_OUT_TAG, buf, take * LSM6DSO_WORD_BYTES)) !=
@@ -169,7 +191,7 @@ int orient_lsm6dso_read_raw(orient_imu *imu, orient_imu_raw *out, size_t max, si
             imu->state.stats.dropped += (uint32_t)(words - done);
             *n = got;
             (void)fifo_restart(imu);
-            return ORIENT_EBUS;
+            return rc;
         }
         for (size_t i = 0; i < take && got < max; i++)
             got += (size_t)take_word(imu, buf + i * LSM6DSO_WORD_BYTES, &out[got]);

@@ -26,6 +26,8 @@
 #define LSM6DSO_CTRL3_IF_INC 0x04
 #define LSM6DSO_CTRL3_SW_RESET 0x01
 #define LSM6DSO_REG_CTRL8_XL 0x17     /* [7:5] HPCF_XL: LPF2 bandwidth ODR/4 .. ODR/800 */
+#define LSM6DSO_REG_CTRL9_XL 0x18     /* [1] I3C_disable; reset value 0xE0 (DEN bits) */
+#define LSM6DSO_CTRL9_I3C_DISABLE 0x02
 #define LSM6DSO_REG_STATUS 0x1E       /* [2] TDA, [1] GDA, [0] XLDA */
 #define LSM6DSO_STATUS_GDA 0x02
 #define LSM6DSO_REG_OUT_TEMP_L 0x20   /* 0x20-0x21 temp, 0x22-0x27 gyro xyz, 0x28-0x2D accel xyz */

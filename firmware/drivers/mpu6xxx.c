@@ -172,7 +172,10 @@ int orient_mpu6xxx_read_raw(orient_imu *imu, orient_imu_raw *out, size_t max, si
     size_t count = (size_t)(((unsigned)cnt[0] << 8 | cnt[1]) & 0x1FFF);
     if (count > f->fifo_bytes) count = f->fifo_bytes;
     size_t recs = count / MPU_SAMPLE_BYTES;
-    if (overflow && f->variant == V6050) { /* overwritten bytes: record boundaries are lost */
+    if (overflow) {
+        /* 6050: overwritten bytes, record boundaries lost. 6500/9250 (FIFO_MODE = 1): whole records, but the
+         * OLDEST ones, from before the FIFO filled up; returned now they would be timed as the newest, so
+         * they are dropped too. The FIFO is reset below and the loss reported. */
         imu->state.stats.dropped += (uint32_t)recs;
         recs = 0;
     }
@@ -188,7 +191,7 @@ int orient_mpu6xxx_read_raw(orient_imu *imu, orient_imu_raw *out, size_t max, si
             imu->state.stats.dropped += (uint32_t)(recs - done);
             *n = done;
             (void)fifo_reset(imu);
-            return ORIENT_EBUS;
+            return rc;
         }
         for (size_t i = 0; i < take; i++) parse_record(buf + i * MPU_SAMPLE_BYTES, &out[done + i]);
         done += take;

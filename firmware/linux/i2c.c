@@ -15,6 +15,18 @@
 
 #include "orient/error.h"
 
+static int real_ioctl(int fd, unsigned long request, void *arg)
+{
+    return ioctl(fd, request, arg);
+}
+
+static orient_i2c_ioctl_fn do_ioctl = real_ioctl;
+
+void orient_i2c_set_ioctl(orient_i2c_ioctl_fn fn)
+{
+    do_ioctl = fn ? fn : real_ioctl;
+}
+
 static void set_error(orient_i2c *b, uint8_t addr, uint8_t reg, const char *what, int err)
 {
     snprintf(b->error, sizeof b->error, "i2c %s addr 0x%02x reg 0x%02x: %s: %s", b->path, addr, reg, what,
@@ -39,7 +51,7 @@ int orient_i2c_open(orient_i2c *b, const char *path, bool force_smbus)
         snprintf(b->error, sizeof b->error, "i2c %s: open: %s", path, strerror(errno));
         return ORIENT_EIO;
     }
-    if (ioctl(b->fd, I2C_FUNCS, &b->funcs) < 0) {
+    if (do_ioctl(b->fd, I2C_FUNCS, &b->funcs) < 0) {
         snprintf(b->error, sizeof b->error, "i2c %s: I2C_FUNCS: %s (not an i2c-dev adapter?)", path,
                  strerror(errno));
         close(b->fd);
@@ -65,7 +77,7 @@ static int rdwr(orient_i2c *b, struct i2c_msg *msgs, unsigned n)
     d.msgs = msgs;
     d.nmsgs = n;
     /* I2C_RDWR returns the number of messages transferred; anything else is a failure. */
-    return ioctl(b->fd, I2C_RDWR, &d) == (int)n ? 0 : (errno ? errno : EIO);
+    return do_ioctl(b->fd, I2C_RDWR, &d) == (int)n ? 0 : (errno ? errno : EIO);
 }
 
 /* --------------------------------------------------------------------------------------------- SMBus */
@@ -73,14 +85,14 @@ static int smbus(orient_i2c *b, uint8_t addr, uint8_t rw, uint8_t cmd, uint32_t 
 {
     struct i2c_smbus_ioctl_data a;
     if (b->slave_addr != addr) {
-        if (ioctl(b->fd, I2C_SLAVE, addr) < 0) return errno;
+        if (do_ioctl(b->fd, I2C_SLAVE, (void *)(uintptr_t)addr) < 0) return errno;
         b->slave_addr = addr;
     }
     a.read_write = rw;
     a.command = cmd;
     a.size = size;
     a.data = data;
-    return ioctl(b->fd, I2C_SMBUS, &a) < 0 ? errno : 0;
+    return do_ioctl(b->fd, I2C_SMBUS, &a) < 0 ? errno : 0;
 }
 
 static int smbus_read(orient_i2c *b, uint8_t addr, uint8_t reg, uint8_t *data, size_t len)

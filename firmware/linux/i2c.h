@@ -39,6 +39,11 @@ typedef struct {
  * the fallback on a full adapter). Returns ORIENT_OK, or ORIENT_EIO / ORIENT_ENOTSUP with the reason in i2c->error. */
 int orient_i2c_open(orient_i2c *i2c, const char *path, bool force_smbus);
 
+/* The ioctl(2) the port calls, replaceable so that tests can emulate an i2c-dev adapter (firmware/linux/test);
+ * NULL restores the real one. Process-wide; set it before orient_i2c_open. */
+typedef int (*orient_i2c_ioctl_fn)(int fd, unsigned long request, void *arg);
+void orient_i2c_set_ioctl(orient_i2c_ioctl_fn fn);
+
 /* The bus for the drivers (handle = i2c). */
 orient_bus orient_i2c_bus(orient_i2c *i2c);
 

@@ -40,7 +40,8 @@ int orient_notify_send(const orient_notify *n, const char *state)
     alen = (socklen_t)(offsetof(struct sockaddr_un, sun_path) + len);
     fd = socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
     if (fd < 0) return -1;
-    r = sendto(fd, state, strlen(state), MSG_NOSIGNAL, (const struct sockaddr *)&addr, alen);
+    /* Never block the sensor loop on a slow receiver: a notification that does not fit is dropped. */
+    r = sendto(fd, state, strlen(state), MSG_NOSIGNAL | MSG_DONTWAIT, (const struct sockaddr *)&addr, alen);
     close(fd);
     return r < 0 ? -1 : 0;
 }

@@ -272,17 +272,19 @@ void orient_serial_close(orient_serial *s, int timeout_ms)
         close(s->wfd);
     } else if (s->kind == ORIENT_PORT_PTY) {
         /* Closing the master hangs the slave up and its reader loses what it has not read yet: wait (within the
-         * time left) until the reader has taken the queued bytes, or has made no progress for 200 ms (none). */
+         * time left) until the reader has taken the queued bytes, or has made no progress for 200 ms (none).
+         * Bytes written to the master reach the slave's queue asynchronously (the tty flip-buffer work), so an
+         * empty queue counts only once it has stayed empty for 50 ms. */
         int inq = 0, last = -1;
-        uint64_t still_since = orient_clock_us();
-        while (s->slave_fd >= 0 && ioctl(s->slave_fd, TIOCINQ, &inq) == 0 && inq > 0) {
+        uint64_t since = orient_clock_us();
+        while (s->slave_fd >= 0 && ioctl(s->slave_fd, TIOCINQ, &inq) == 0) {
             uint64_t now = orient_clock_us();
-            struct timespec ts = {0, 5000000};
+            struct timespec ts = {0, 2000000};
             if (now >= end) break;
             if (inq != last) {
                 last = inq;
-                still_since = now;
-            } else if (now - still_since > 200000u) {
+                since = now;
+            } else if (now - since > (inq == 0 ? 50000u : 200000u)) {
                 break;
             }
             nanosleep(&ts, NULL);

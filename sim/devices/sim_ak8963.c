@@ -39,7 +39,7 @@ static void measure(sim_ak *a, int64_t t) {
         a->field = in.mag;
         a->have_field = true;
     }
-    double h[3] = {a->field.y, a->field.x, -a->field.z}; /* MPU -> AK axes */
+    double h[3] = {(double)a->field.y, (double)a->field.x, -(double)a->field.z}; /* MPU -> AK axes */
     bool bit16 = (a->regs[0x0A] & 0x10) != 0;
     double per = bit16 ? 0.15 : 0.6;
     int32_t lim = bit16 ? 32760 : 8190; /* output range, datasheet HXL..HZH description */

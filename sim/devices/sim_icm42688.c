@@ -53,7 +53,7 @@ static double rate(const sim_icm *m) {
 static void icm_restart(sim_icm *m) {
     int64_t now = sim_now(m->dev.board);
     int64_t start = now > m->reset_until ? now : m->reset_until;
-    sim_ticker_start(&m->tick, start, rate(m));
+    sim_ticker_start(&m->tick, start, rate(m) * sim_clock_scale(m->dev.board));
 }
 
 static void icm_reset(simdev *d) {
@@ -113,7 +113,9 @@ static void sample(sim_icm *m, int64_t t) {
     sim_input(m->dev.board, (double)t * 1e-9, &in);
     unsigned gbw = m->regs[0x52] & 0x0F, abw = m->regs[0x52] >> 4;
     double fcg = gbw < 8 ? fs / bw_div[gbw] : 0, fca = abw < 8 ? fs / bw_div[abw] : 0;
-    double g[3] = {in.gyr.x, in.gyr.y, in.gyr.z}, a[3] = {in.acc.x, in.acc.y, in.acc.z}, gf[3], af[3];
+    double g[3], a[3], gf[3], af[3];
+    sim_vec(in.gyr, g);
+    sim_vec(in.acc, a);
     sim_lpf_step(&m->lpf_g, g, fcg, fs, gf);
     sim_lpf_step(&m->lpf_a, a, fca, fs, af);
     double glsb = gyro_lsb[m->regs[0x4F] >> 5], alsb = accel_lsb[(m->regs[0x50] >> 5) & 3];
@@ -140,7 +142,8 @@ static void sample(sim_icm *m, int64_t t) {
             put(p + 7 + 2 * i, gc[i]);
         }
         p[13] = (uint8_t)(int8_t)sim_counts((in.temp_c - 25.0) * 2.07, 1.0, -128, 127);
-        uint64_t us = (uint64_t)((t - m->epoch) / 1000);
+        /* the timestamp counts the sensor's own clock */
+        uint64_t us = (uint64_t)((double)(t - m->epoch) * sim_clock_scale(m->dev.board) / 1000.0);
         uint16_t ts = (m->regs[0x54] & 0x01) ? (uint16_t)((m->regs[0x54] & 0x08) ? us / 16 : us) : 0;
         p[14] = (uint8_t)(ts >> 8);
         p[15] = (uint8_t)(ts & 0xFF);

@@ -51,8 +51,9 @@ static double rate(uint8_t ctrl) {
 static void lsm_restart(sim_lsm *m) {
     int64_t now = sim_now(m->dev.board);
     int64_t start = now > m->reset_until ? now : m->reset_until;
-    sim_ticker_start(&m->tick_g, start, rate(m->regs[0x11]));
-    sim_ticker_start(&m->tick_xl, start, rate(m->regs[0x10]));
+    double k = sim_clock_scale(m->dev.board);
+    sim_ticker_start(&m->tick_g, start, rate(m->regs[0x11]) * k);
+    sim_ticker_start(&m->tick_xl, start, rate(m->regs[0x10]) * k);
     m->batch_g = m->batch_xl = 0;
 }
 
@@ -118,7 +119,8 @@ static void gyro_tick(sim_lsm *m, int64_t t, uint64_t k) {
     sim_input(m->dev.board, (double)t * 1e-9, &in);
     uint8_t c2 = m->regs[0x11];
     double mdps = (c2 & 0x02) ? 4.375 : gyro_mdps[(c2 >> 2) & 3];
-    double g[3] = {in.gyr.x, in.gyr.y, in.gyr.z};
+    double g[3];
+    sim_vec(in.gyr, g);
     for (int i = 0; i < 3; i++)
         sim_put_le(m->regs + 0x22 + 2 * i, sim_counts(g[i] * 180.0 / SIM_PI * 1000.0, mdps, -32768, 32767));
     sim_put_le(m->regs + 0x20, sim_counts((in.temp_c - 25.0) * 256.0, 1.0, -32768, 32767));
@@ -136,7 +138,8 @@ static void accel_tick(sim_lsm *m, int64_t t, uint64_t k, bool new_slot) {
     sim_input(m->dev.board, (double)t * 1e-9, &in);
     uint8_t c1 = m->regs[0x10];
     double fs = rate(c1), fc = (c1 & 0x02) ? fs / hpcf_div[m->regs[0x17] >> 5] : 0;
-    double a[3] = {in.acc.x, in.acc.y, in.acc.z}, af[3];
+    double a[3], af[3];
+    sim_vec(in.acc, a);
     sim_lpf_step(&m->lpf_a, a, fc, fs, af);
     double mg = accel_mg[(c1 >> 2) & 3];
     for (int i = 0; i < 3; i++)

@@ -63,7 +63,8 @@ static void mag_measure_common(sim_mag *g, int64_t t) {
 static void lis_measure(sim_mag *g, int64_t t) {
     mag_measure_common(g, t);
     double lsb = lis_lsb[(g->regs[0x21] >> 5) & 3];
-    double h[3] = {g->field.x, g->field.y, g->field.z};
+    double h[3];
+    sim_vec(g->field, h);
     bool be = (g->regs[0x23] & 0x02) != 0;
     for (int i = 0; i < 3; i++) {
         int16_t c = sim_counts(h[i] / 100.0, 1.0 / lsb, -32768, 32767);
@@ -131,7 +132,8 @@ static void qmc_reset(simdev *d) {
 static void qmc_measure(sim_mag *g, int64_t t) {
     mag_measure_common(g, t);
     double lsb = ((g->regs[0x09] >> 4) & 3) == 1 ? 3000 : 12000;
-    double h[3] = {g->field.x, g->field.y, g->field.z};
+    double h[3];
+    sim_vec(g->field, h);
     bool ovl = false;
     int16_t c[3];
     for (int i = 0; i < 3; i++) {

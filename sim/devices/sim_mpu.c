@@ -86,7 +86,7 @@ static void restart(sim_mpu *m) {
     int64_t now = sim_now(m->dev.board);
     if (!(m->regs[R_PWR_MGMT_1] & 0x40)) {
         int64_t start = now > m->reset_until ? now : m->reset_until;
-        sim_ticker_start(&m->tick, start, rate_hz(m));
+        sim_ticker_start(&m->tick, start, rate_hz(m) * sim_clock_scale(m->dev.board));
     } else {
         sim_ticker_stop(&m->tick);
     }
@@ -129,7 +129,9 @@ static void sample(sim_mpu *m, int64_t tns) {
     double fcg = m->variant == 6050 ? bw6050_g[dlpf] : bw9250_g[dlpf];
     double fca = m->variant == 6050 ? bw6050_a[dlpf] : bw9250_a[m->regs[R_ACCEL_CONFIG2] & 7];
     if (m->variant != 6050 && (m->regs[R_ACCEL_CONFIG2] & 0x08)) fca = 0; /* ACCEL_FCHOICE_B: bypass */
-    double g[3] = {in.gyr.x, in.gyr.y, in.gyr.z}, a[3] = {in.acc.x, in.acc.y, in.acc.z}, gf[3], af[3];
+    double g[3], a[3], gf[3], af[3];
+    sim_vec(in.gyr, g);
+    sim_vec(in.acc, a);
     sim_lpf_step(&m->lpf_g, g, fcg, fs, gf);
     sim_lpf_step(&m->lpf_a, a, fca, fs, af);
     double glsb = gyro_lsb[(m->regs[R_GYRO_CONFIG] >> 3) & 3], alsb = accel_lsb[(m->regs[R_ACCEL_CONFIG] >> 3) & 3];

@@ -37,6 +37,8 @@ struct simdev {
 
 /* Board services for the devices. */
 int64_t sim_now(const simimu *s);
+/* The IMU's own clock against the simulated (true) one: 1 + error (simimu_set_clock_error). */
+double sim_clock_scale(const simimu *s);
 /* The source's sample at t (held/last on end or error). */
 void sim_input(simimu *s, double t, orient_sim_input *out);
 simdev *sim_find(simimu *s, uint8_t addr); /* visible or not */
@@ -62,6 +64,13 @@ typedef struct {
     double y[3];
 } sim_lpf;
 void sim_lpf_step(sim_lpf *f, const double x[3], double fc, double fs, double out[3]);
+
+/* A vector as doubles (the models compute in double). */
+static inline void sim_vec(orient_vec3 v, double out[3]) {
+    out[0] = (double)v.x;
+    out[1] = (double)v.y;
+    out[2] = (double)v.z;
+}
 
 /* value / per_lsb, rounded to nearest, saturated to [lo, hi]. */
 int16_t sim_counts(double value, double per_lsb, int32_t lo, int32_t hi);

@@ -24,12 +24,20 @@ struct simimu {
     bool stuck_high, stuck_low, wrong_who;
     uint8_t who_value;
     simimu_counters counters;
+    double clock_scale; /* IMU oscillator / true time */
 };
 
 static const char names[] = "mpu6050, mpu6500, mpu9250, lsm6dso, lsm6dso+qmc5883l, icm42688, icm42688+qmc5883l";
 const char *simimu_names(void) { return names; }
 
 int64_t sim_now(const simimu *s) { return s->now_ns; }
+double sim_clock_scale(const simimu *s) { return s->clock_scale; }
+
+int simimu_set_clock_error(simimu *s, double ppm) {
+    if (!s || !isfinite(ppm) || ppm <= -1e5 || ppm >= 1e5) return ORIENT_EINVAL; /* within +-10 % */
+    s->clock_scale = 1.0 + ppm * 1e-6;
+    return ORIENT_OK;
+}
 
 simdev *sim_find(simimu *s, uint8_t addr) {
     for (int i = 0; i < s->ndev; i++)
@@ -146,6 +154,7 @@ simimu *simimu_create(const char *name, orient_sim_source src, void *ctx) {
     s->src = src;
     s->ctx = ctx;
     default_input(&s->last);
+    s->clock_scale = 1.0;
     s->bus.read_reg = bus_read;
     s->bus.write_reg = bus_write;
     s->bus.delay_us = bus_delay;
@@ -186,33 +195,35 @@ void simimu_destroy(simimu *s) {
     free(s);
 }
 
-const orient_bus *simimu_bus(simimu *s) { return &s->bus; }
-orient_imu_part simimu_part(const simimu *s) { return s->part; }
-uint8_t simimu_addr(const simimu *s) { return s->dev[0]->addr; }
-double simimu_time(const simimu *s) { return (double)s->now_ns * 1e-9; }
+const orient_bus *simimu_bus(simimu *s) { return s ? &s->bus : NULL; }
+orient_imu_part simimu_part(const simimu *s) { return s ? s->part : ORIENT_IMU_NONE; }
+uint8_t simimu_addr(const simimu *s) { return s ? s->dev[0]->addr : 0; }
+double simimu_time(const simimu *s) { return s ? (double)s->now_ns * 1e-9 : 0; }
 
 void simimu_advance(simimu *s, double t) {
-    if (!(t >= 0) || !isfinite(t)) return;
+    if (!s || !(t >= 0) || !isfinite(t)) return;
     advance_to(s, (int64_t)llround(t * 1e9));
 }
 
 int simimu_drdy(const simimu *s) {
+    if (!s) return 0;
     if (s->stuck_high) return 1;
     if (s->stuck_low) return 0;
     const simdev *d = s->dev[0];
     return d->line ? d->line(d, s->now_ns) : 0;
 }
 
-uint64_t simimu_drdy_edges(const simimu *s) { return s->dev[0]->edges; }
+uint64_t simimu_drdy_edges(const simimu *s) { return s ? s->dev[0]->edges : 0; }
 
 double simimu_next_drdy(const simimu *s) {
-    if (s->stuck_high || s->stuck_low) return -1;
+    if (!s || s->stuck_high || s->stuck_low) return -1;
     const simdev *d = s->dev[0];
     int64_t t = d->next_edge ? d->next_edge(d, s->now_ns) : -1;
     return t < 0 ? -1.0 : (double)t * 1e-9;
 }
 
 int simimu_inject(simimu *s, simimu_fault fault, uint32_t arg) {
+    if (!s) return ORIENT_EINVAL;
     switch (fault) {
     case SIMIMU_FAULT_NACK:
         s->nack_forever = arg == 0;
@@ -245,21 +256,26 @@ int simimu_inject(simimu *s, simimu_fault fault, uint32_t arg) {
 }
 
 void simimu_clear_faults(simimu *s) {
+    if (!s) return;
     s->nack_forever = s->short_forever = false;
     s->nack_left = s->short_left = 0;
     s->stuck_high = s->stuck_low = s->wrong_who = false;
 }
 
-bool simimu_source_ended(const simimu *s) { return s->ended; }
-int simimu_source_error(const simimu *s) { return s->src_error; }
+bool simimu_source_ended(const simimu *s) { return s ? s->ended : true; }
+int simimu_source_error(const simimu *s) { return s ? s->src_error : ORIENT_EINVAL; }
 
 simimu_counters simimu_get_counters(const simimu *s) {
-    simimu_counters c = s->counters;
+    simimu_counters c;
+    memset(&c, 0, sizeof c);
+    if (!s) return c;
+    c = s->counters;
     c.samples = s->dev[0]->samples;
     return c;
 }
 
 int simimu_peek(const simimu *s, uint8_t addr, uint8_t reg) {
+    if (!s) return -1;
     for (int i = 0; i < s->ndev; i++)
         if (s->dev[i]->addr == addr) return s->dev[i]->peek ? s->dev[i]->peek(s->dev[i], reg) : -1;
     return -1;

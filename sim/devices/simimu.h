@@ -83,6 +83,8 @@ typedef struct {
 int orient_sim_table_source(void *ctx, double t, orient_sim_input *out);
 
 typedef struct simimu simimu;
+/* Every function below takes a board from simimu_create; a NULL board is harmless (queries return
+ * neutral values, simimu_inject returns ORIENT_EINVAL). */
 
 /* Create a board by name (list above); NULL for an unknown name or no memory. src may be NULL (the
  * sensors then see zero rates, 1 g up, no field). */
@@ -106,6 +108,11 @@ void simimu_advance(simimu *s, double t);
 int simimu_drdy(const simimu *s);
 uint64_t simimu_drdy_edges(const simimu *s);
 double simimu_next_drdy(const simimu *s);
+
+/* The IMU's oscillator error in ppm (+: runs fast): its sample rate and (ICM-42688) its timestamps follow
+ * its own clock, not the simulated one. Takes effect when the rate is next configured: set it before
+ * orient_imu_open. ORIENT_EINVAL beyond +-10 %. Real parts: about +-1 % (MPU) to +-0.5 % (ICM). */
+int simimu_set_clock_error(simimu *s, double ppm);
 
 /* Faults on demand. */
 typedef enum {

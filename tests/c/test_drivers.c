@@ -30,6 +30,19 @@ static int const_source(void *ctx, double t, orient_sim_input *out) {
     return 1;
 }
 
+/* gyr.z = ramp * t: a sample's value tells when it was taken. */
+typedef struct {
+    const_src base;
+    double ramp;
+} ramp_src;
+
+static int ramp_source(void *ctx, double t, orient_sim_input *out) {
+    ramp_src *r = ctx;
+    *out = r->base.in;
+    out->gyr.z = (orient_real)(r->ramp * t);
+    return 1;
+}
+
 static const_src still(void) {
     const_src c;
     memset(&c, 0, sizeof c);
@@ -116,6 +129,12 @@ static void test_identify(void) {
     s = simimu_create("mpu6500", const_source, &src);
     orient_imu_config c = cfg_default();
     CHECK(orient_imu_open(&imu, ORIENT_IMU_MPU6500, simimu_bus(s), 0x68, &c) == ORIENT_ENODEV);
+    CHECK(strstr(orient_imu_error_detail(&imu), "magnetometer") != NULL);
+    c.use_mag = false;
+    CHECK(orient_imu_open(&imu, ORIENT_IMU_MPU9250, simimu_bus(s), 0x68, &c) == ORIENT_ENODEV);
+    CHECK(strstr(orient_imu_error_detail(&imu), "WHO_AM_I") != NULL);
+    CHECK(orient_imu_open(&imu, ORIENT_IMU_MPU6500, simimu_bus(s), 0x68, &c) == ORIENT_OK);
+    CHECK(orient_imu_error_detail(&imu)[0] == '\0');
     simimu_destroy(s);
     /* Bad arguments are checked early */
     s = simimu_create("mpu9250", const_source, &src);
@@ -137,6 +156,60 @@ static void test_identify(void) {
     CHECK(orient_imu_part_from_name("bogus") == ORIENT_IMU_NONE);
     CHECK(orient_imu_part_from_name(NULL) == ORIENT_IMU_NONE);
     CHECK(strcmp(orient_imu_part_name(ORIENT_IMU_ICM42688), "icm42688") == 0);
+}
+
+/* A bus wrapper that fails with a chosen code: the driver passes our codes through (ORIENT_EIO from the
+ * board port stays ORIENT_EIO), maps anything else to ORIENT_EBUS, and gives up after 3 attempts. */
+typedef struct {
+    const orient_bus *inner;
+    int rc;
+    int left; /* failures still to give; -1: for ever */
+    long calls;
+} failing_bus;
+
+static int fb_read(void *h, uint8_t addr, uint8_t reg, uint8_t *data, size_t len) {
+    failing_bus *f = h;
+    f->calls++;
+    if (f->left != 0) {
+        if (f->left > 0) f->left--;
+        return f->rc;
+    }
+    return f->inner->read_reg(f->inner->handle, addr, reg, data, len);
+}
+
+static int fb_write(void *h, uint8_t addr, uint8_t reg, const uint8_t *data, size_t len) {
+    failing_bus *f = h;
+    f->calls++;
+    if (f->left != 0) {
+        if (f->left > 0) f->left--;
+        return f->rc;
+    }
+    return f->inner->write_reg(f->inner->handle, addr, reg, data, len);
+}
+
+static void fb_delay(void *h, uint32_t us) {
+    failing_bus *f = h;
+    f->inner->delay_us(f->inner->handle, us);
+}
+
+static void test_bus_codes(void) {
+    const_src src = still();
+    simimu *s = simimu_create("lsm6dso", const_source, &src);
+    failing_bus fb = {simimu_bus(s), ORIENT_EIO, -1, 0};
+    orient_bus bus = {fb_write, fb_read, fb_delay, &fb};
+    orient_imu imu;
+    orient_imu_config c = cfg_default();
+    CHECK(orient_imu_open(&imu, ORIENT_IMU_LSM6DSO, &bus, 0x6A, &c) == ORIENT_EIO);
+    CHECK(fb.calls == 3);
+    fb.rc = 7; /* not an error code of ours */
+    fb.calls = 0;
+    CHECK(orient_imu_open(&imu, ORIENT_IMU_LSM6DSO, &bus, 0x6A, &c) == ORIENT_EBUS);
+    CHECK(fb.calls == 3);
+    fb.rc = ORIENT_EIO;
+    fb.left = 2; /* two failures, then fine: retried */
+    CHECK(orient_imu_open(&imu, ORIENT_IMU_LSM6DSO, &bus, 0x6A, &c) == ORIENT_OK);
+    CHECK(orient_imu_get_stats(&imu)->bus_errors == 2);
+    simimu_destroy(s);
 }
 
 static void test_config_registers(void) {
@@ -194,6 +267,7 @@ static void test_config_registers(void) {
     CHECK(simimu_peek(s, 0x6A, 0x11) == 0x5C);
     CHECK(simimu_peek(s, 0x6A, 0x12) == 0x44);
     CHECK(simimu_peek(s, 0x6A, 0x17) == 0x20);
+    CHECK(simimu_peek(s, 0x6A, 0x18) == 0xE2);
     CHECK(simimu_peek(s, 0x6A, 0x0B) == 0x80);
     CHECK(simimu_peek(s, 0x6A, 0x0D) == 0x02);
     CHECK(simimu_peek(s, 0x6A, 0x09) == 0x55);
@@ -410,9 +484,9 @@ static void test_fifo_overflow(void) {
             }
             CHECK_MSG(first == ORIENT_EOVERFLOW, "%s injected=%d: %d", names[b], injected, first);
             CHECK(orient_imu_get_stats(&imu)->overflows == 1);
-            /* what was returned is valid (the 6050 loses record alignment and returns none) */
+            /* what was returned is valid and the newest (the MPU family keeps its oldest records: none) */
             for (size_t i = 0; i < got; i++) CHECK_NEAR(out[i].gyr.y, -0.75, imu.fixed.gyro_scale);
-            if (strcmp(names[b], "mpu6050") == 0) CHECK(got == 0);
+            if (strncmp(names[b], "mpu", 3) == 0) CHECK(got == 0);
             else CHECK_MSG(got > 20, "%s: %zu", names[b], got);
             /* recovered: the next 50 ms read back normally */
             (void)orient_imu_read(&imu, out, 300, &n);
@@ -423,6 +497,65 @@ static void test_fifo_overflow(void) {
             simimu_destroy(s);
         }
     }
+}
+
+/* After an overflow, LSM6DSO and ICM-42688 return the newest samples (their values say when they were
+ * taken: up to the time of the read). */
+static void test_overflow_newest(void) {
+    const char *names[] = {"lsm6dso", "icm42688"};
+    for (int b = 0; b < 2; b++) {
+        ramp_src src;
+        src.base = still();
+        src.ramp = 0.1;
+        simimu *s = simimu_create(names[b], ramp_source, &src);
+        orient_imu imu;
+        orient_imu_config c = cfg_default();
+        c.use_mag = false;
+        CHECK(orient_imu_open(&imu, simimu_part(s), simimu_bus(s), simimu_addr(s), &c) == ORIENT_OK);
+        simimu_advance(s, 3.0);
+        orient_imu_sample out[300];
+        size_t n = 0;
+        CHECK(orient_imu_read(&imu, out, 300, &n) == ORIENT_EOVERFLOW);
+        CHECK(n >= 30); /* orient_imu_read reads in chunks of 32: the newest chunk */
+        if (n > 0) {
+            double t_last = (double)out[n - 1].gyr.z / src.ramp;
+            double t_first = (double)out[0].gyr.z / src.ramp;
+            CHECK_MSG(fabs(t_last - 3.0) < 0.02, "%s: newest sample from t = %.3f", names[b], t_last);
+            CHECK_NEAR(t_last - t_first, (double)(n - 1) / (double)orient_imu_rate(&imu), 0.03);
+        }
+        simimu_destroy(s);
+    }
+}
+
+/* A sensor whose oscillator runs 0.2 % fast: its data-ready edges come 0.2 % more often on the true
+ * clock, while its own timestamps still step by the nominal period (the ICM-42688 timestamp counts the
+ * sensor clock, which lets a host estimate the skew). */
+static void test_clock_error(void) {
+    const_src src = still();
+    simimu *s = simimu_create("icm42688", const_source, &src);
+    CHECK(simimu_set_clock_error(s, 2000) == ORIENT_OK);
+    CHECK(simimu_set_clock_error(s, (double)NAN) == ORIENT_EINVAL && simimu_set_clock_error(s, 2e5) == ORIENT_EINVAL);
+    orient_imu imu;
+    orient_imu_config c = cfg_default();
+    c.use_mag = false;
+    c.odr_hz = 1000;
+    CHECK(orient_imu_open(&imu, simimu_part(s), simimu_bus(s), simimu_addr(s), &c) == ORIENT_OK);
+    orient_imu_sample out[64];
+    size_t n;
+    (void)orient_imu_read(&imu, out, 64, &n);
+    double t0 = simimu_next_drdy(s), t = t0;
+    uint64_t ts0 = 0, ts = 0;
+    int k;
+    for (k = 0; k < 1000; k++) {
+        t = simimu_next_drdy(s);
+        simimu_advance(s, t);
+        CHECK(orient_imu_read(&imu, out, 64, &n) == ORIENT_OK && n == 1);
+        if (k == 0) ts0 = out[0].time_us;
+        ts = out[0].time_us;
+    }
+    CHECK_NEAR((t - t0) / (k - 1), 1e-3 / 1.002, 1e-9); /* true period */
+    CHECK_NEAR((double)(ts - ts0) / (k - 1), 1000, 0.01); /* sensor-clock period */
+    simimu_destroy(s);
 }
 
 static void test_drdy_timing(void) {
@@ -497,6 +630,7 @@ static void test_faults(void) {
         rc = orient_imu_read(&imu, out, 128, &n);
         simimu_counters k1 = simimu_get_counters(s);
         CHECK_MSG(rc == ORIENT_EBUS && n == 0, "%s NACK forever: %d", boards[b], rc);
+        CHECK(strstr(orient_imu_error_detail(&imu), "bus transfer failed") != NULL);
         CHECK(k1.transfers - k0.transfers <= 3);
         rc = orient_imu_open(&imu, simimu_part(s), simimu_bus(s), simimu_addr(s), &c);
         CHECK(rc == ORIENT_EBUS);
@@ -530,6 +664,7 @@ static void test_faults(void) {
             simimu_advance(s, simimu_time(s) + 0.01);
         }
         CHECK_MSG(seen == ORIENT_ESTATE, "%s reset: %d", boards[b], seen);
+        CHECK(strstr(orient_imu_error_detail(&imu), "reset itself") != NULL);
         CHECK(orient_imu_get_stats(&imu)->resets == 1);
         simimu_advance(s, simimu_time(s) + 0.05);
         got = drain(&imu, out, 128, &rc);
@@ -580,6 +715,21 @@ static void test_icm_timestamps(void) {
     CHECK(steady);
     CHECK(total >= 198 && total <= 201);
     CHECK(prev > 190000); /* unwrapped past 65535 us */
+    /* monotonic across an overflow and a self-reset of the part */
+    bool mono = true;
+    for (int phase = 0; phase < 2; phase++) {
+        simimu_inject(s, phase == 0 ? SIMIMU_FAULT_FIFO_OVERFLOW : SIMIMU_FAULT_RESET, 0);
+        for (int step = 0; step < 20; step++) {
+            simimu_advance(s, simimu_time(s) + 0.002);
+            rc = orient_imu_read(&imu, out, 64, &n);
+            CHECK(rc == ORIENT_OK || rc == ORIENT_EOVERFLOW || rc == ORIENT_ESTATE);
+            for (size_t i = 0; i < n; i++) {
+                if (out[i].time_us < prev) mono = false; /* (injected overflow: copies, equal times) */
+                prev = out[i].time_us;
+            }
+        }
+    }
+    CHECK(mono);
     simimu_destroy(s);
 }
 
@@ -805,14 +955,17 @@ static void test_end_to_end(void) {
 
 int main(void) {
     test_identify();
+    test_bus_codes();
     test_config_registers();
     test_scaling();
     test_saturation();
     test_fifo_bursts();
     test_fifo_overflow();
+    test_overflow_newest();
     test_drdy_timing();
     test_faults();
     test_icm_timestamps();
+    test_clock_error();
     test_mag_overflow();
     test_mounting();
     test_calibration();

@@ -58,11 +58,13 @@ static void test_create_and_clock(void) {
     CHECK_NEAR(simimu_time(s), 0.0015, 1e-12);
     simimu_advance(s, 2.0);
     CHECK_NEAR(simimu_time(s), 2.0, 1e-12);
-    simimu_advance(s, NAN);
+    simimu_advance(s, (double)NAN);
     CHECK_NEAR(simimu_time(s), 2.0, 1e-12);
     CHECK(simimu_inject(s, (simimu_fault)99, 0) == ORIENT_EINVAL);
     simimu_destroy(s);
     simimu_destroy(NULL);
+    CHECK(simimu_bus(NULL) == NULL && simimu_inject(NULL, SIMIMU_FAULT_NACK, 0) == ORIENT_EINVAL);
+    CHECK(simimu_next_drdy(NULL) < 0 && simimu_peek(NULL, 0x68, 0) == -1);
 }
 
 static void test_mpu_defaults_and_bypass(void) {
@@ -391,6 +393,63 @@ static void test_source_order(void) {
     }
 }
 
+/* Interrupt pin modes: MPU latched until INT_STATUS is read, active-low polarity; LSM6DSO latched
+ * data-ready (level until the data is read) and BDR decimation; AK8963 single measurement. */
+static void test_pin_modes(void) {
+    src_t src = src_still();
+    simimu *s = simimu_create("mpu6500", source, &src);
+    wr1(s, 0x68, 0x1A, 0x01);
+    wr1(s, 0x68, 0x19, 9);    /* 100 Hz */
+    wr1(s, 0x68, 0x38, 0x01); /* DATA_RDY_EN */
+    wr1(s, 0x68, 0x37, 0x20); /* LATCH_INT_EN */
+    double t = simimu_next_drdy(s);
+    simimu_advance(s, t + 0.001);
+    CHECK(simimu_drdy(s) == 1); /* still high 1 ms later: latched */
+    (void)rd1(s, 0x68, 0x3A);
+    CHECK(simimu_drdy(s) == 0);
+    wr1(s, 0x68, 0x37, 0x80); /* pulsed, active low: idles high, pulses low */
+    CHECK(simimu_drdy(s) == 1);
+    t = simimu_next_drdy(s);
+    simimu_advance(s, t + 10e-6);
+    CHECK(simimu_drdy(s) == 0);
+    simimu_advance(s, t + 100e-6);
+    CHECK(simimu_drdy(s) == 1);
+    simimu_destroy(s);
+
+    s = simimu_create("lsm6dso", source, &src);
+    wr1(s, 0x6A, 0x11, 0x40); /* gyro 104 Hz */
+    wr1(s, 0x6A, 0x10, 0x40);
+    wr1(s, 0x6A, 0x0D, 0x02); /* INT1_DRDY_G, latched (dataready_pulsed = 0) */
+    simimu_advance(s, 0.02);
+    CHECK(simimu_drdy(s) == 1);
+    uint8_t b[6];
+    rd(s, 0x6A, 0x22, b, 6);
+    CHECK(simimu_drdy(s) == 0);
+    /* batching gyro at 26 Hz of its 104 Hz, accel not at all: a quarter of the samples, gyro words only */
+    wr1(s, 0x6A, 0x09, 0x20);
+    wr1(s, 0x6A, 0x0A, 0x06);
+    simimu_advance(s, 1.02);
+    int lv = rd1(s, 0x6A, 0x3A);
+    CHECK_MSG(lv >= 25 && lv <= 27, "%d words", lv);
+    rd(s, 0x6A, 0x78, b, 1);
+    CHECK((b[0] >> 3) == 0x01);
+    simimu_destroy(s);
+
+    s = simimu_create("mpu9250", source, &src);
+    wr1(s, 0x68, 0x37, 0x02);
+    wr1(s, 0x0C, 0x0A, 0x11); /* single measurement, 16-bit */
+    simimu_advance(s, 0.005);
+    CHECK(!(rd1(s, 0x0C, 0x02) & 0x01));
+    simimu_advance(s, 0.010);
+    CHECK(rd1(s, 0x0C, 0x02) & 0x01);           /* done after ~7.2 ms */
+    CHECK((rd1(s, 0x0C, 0x0A) & 0x0F) == 0x00); /* back to power-down */
+    uint8_t m[8];
+    rd(s, 0x0C, 0x02, m, 8);
+    CHECK(m[7] & 0x10); /* ST2.BITM mirrors 16-bit output */
+    CHECK(!(rd1(s, 0x0C, 0x02) & 0x01)); /* DRDY cleared by the read */
+    simimu_destroy(s);
+}
+
 int main(void) {
     test_create_and_clock();
     test_mpu_defaults_and_bypass();
@@ -401,5 +460,6 @@ int main(void) {
     test_table_source();
     test_source_order();
     test_faults_raw();
+    test_pin_modes();
     return check_report("test_simdev");
 }

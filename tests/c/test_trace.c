@@ -282,9 +282,14 @@ static void test_sticky_error_and_files(void)
 
 /* The reader's numbers are exactly strtod's: t (kept as double) over many formats, exponents and digit counts,
  * compared bit for bit. (The reader has a fast path for short decimals; this holds it to strtod.) */
-static int cmp_double(const void *a, const void *b)
+typedef struct {
+    double v;
+    int idx;
+} num_entry;
+
+static int cmp_entry(const void *a, const void *b)
 {
-    double x = *(const double *)a, y = *(const double *)b;
+    double x = ((const num_entry *)a)->v, y = ((const num_entry *)b)->v;
     return (x > y) - (x < y);
 }
 
@@ -292,9 +297,10 @@ static void test_numbers_match_strtod(void)
 {
     enum { N = 20000 };
     static char text[N * 40 + 64], str[N][32];
-    static double val[N];
+    static num_entry e[N];
+    static double want[N];
     static const char *const fmts[] = {"%.1g", "%.3g", "%.6g", "%.9g", "%.15g", "%.16g", "%.17g", "%.3e",
-                                       "%.12e", "%.0f", "%.4f", "%.10f", "%.20f", "%.2e"};
+                                       "%.12e", "%.0f", "%.4f", "%.10f", "%.20f", "%.2e", "%+.5g", "%08.3f"};
     size_t len = 0;
     int i, n = 0, bad = 0, got = 0;
     unsigned long long r = 88172645463325252ull;
@@ -302,39 +308,32 @@ static void test_numbers_match_strtod(void)
     orient_trace_sample smp;
     FILE *fp;
     for (i = 0; i < N; i++) {
-        double mant, x;
-        int e;
+        double mant;
+        int ex;
         r ^= r << 13, r ^= r >> 7, r ^= r << 17;
         mant = (double)(r >> 11) / 9007199254740992.0;
-        e = (int)(r % 61u) - 30; /* 1e-30 .. 1e30 */
-        x = mant * pow(10.0, e);
-        snprintf(str[i], sizeof str[i], fmts[(r >> 7) % (sizeof fmts / sizeof fmts[0])], x);
-        val[i] = strtod(str[i], NULL);
+        ex = (int)(r % 61u) - 30; /* 1e-30 .. 1e30 */
+        snprintf(str[i], sizeof str[i], fmts[(r >> 7) % (sizeof fmts / sizeof fmts[0])], mant * pow(10.0, ex));
+        e[i].v = strtod(str[i], NULL);
+        e[i].idx = i;
     }
-    /* t must increase: keep the strings in order of their value, without repeats. */
-    {
-        static double sorted[N];
-        memcpy(sorted, val, sizeof val);
-        qsort(sorted, N, sizeof sorted[0], cmp_double);
-        len += (size_t)snprintf(text + len, sizeof text - len, "%s", HDR);
-        for (i = 0; i < N; i++) {
-            int j;
-            if (i > 0 && !(sorted[i] > sorted[i - 1])) continue;
-            for (j = 0; j < N && memcmp(&val[j], &sorted[i], sizeof(double)) != 0; j++) {
-            }
-            len += (size_t)snprintf(text + len, sizeof text - len, "%s,0,0,0,0,0,9.8\n", str[j]);
-            val[n++] = sorted[i];
-        }
+    /* t must increase: write the strings in order of their value, without repeats. */
+    qsort(e, N, sizeof e[0], cmp_entry);
+    len += (size_t)snprintf(text + len, sizeof text - len, "%s", HDR);
+    for (i = 0; i < N; i++) {
+        if (i > 0 && !(e[i].v > e[i - 1].v)) continue;
+        len += (size_t)snprintf(text + len, sizeof text - len, "%s,0,0,0,0,0,9.8\n", str[e[i].idx]);
+        want[n++] = e[i].v;
     }
     fp = mem_open(text, len);
     CHECK(orient_trace_open_stream(&tr, fp, "num.csv") == 0);
     while (orient_trace_next(&tr, &smp) == 1) {
-        if (got < n && memcmp(&smp.t, &val[got], sizeof(double)) != 0 && bad++ < 5)
-            fprintf(stderr, "row %d: reader %.17g, strtod %.17g\n", got + 2, smp.t, val[got]);
+        if (got < n && memcmp(&smp.t, &want[got], sizeof(double)) != 0 && bad++ < 5)
+            fprintf(stderr, "row %d: reader %.17g, strtod %.17g\n", got + 2, smp.t, want[got]);
         got++;
     }
     CHECK_MSG(orient_trace_error(&tr)[0] == '\0', "%s", orient_trace_error(&tr));
-    CHECK(got == n && n > N / 2);
+    CHECK_MSG(got == n && n > N / 2, "read %d of %d rows", got, n);
     CHECK_MSG(bad == 0, "%d of %d values differ from strtod", bad, n);
     orient_trace_close(&tr);
     fclose(fp);

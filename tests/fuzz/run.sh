@@ -60,10 +60,10 @@ for t in "${targets[@]}"; do
         -print_final_stats=1 -artifact_prefix="$out/artifacts/$t/" "$out/corpus/$t" $seeds \
         >"$out/$t.log" 2>&1; then
     echo "!! $t: crash or failure, see $out/$t.log; inputs in $out/artifacts/$t/" >&2
-    grep -E "ERROR|SUMMARY|Test unit written" "$out/$t.log" | head -5 >&2 || true
+    grep -a -E "ERROR|SUMMARY|Test unit written" "$out/$t.log" | head -5 >&2 || true
     status=1
   else
-    grep -E "stat::number_of_executed_units|stat::peak_rss_mb" "$out/$t.log" | sed "s/^/   /" || true
+    grep -a -E "stat::number_of_executed_units|stat::peak_rss_mb" "$out/$t.log" | sed "s/^/   /" || true
     echo "   corpus: $(ls "$out/corpus/$t" | wc -l) inputs; no crash"
   fi
 done

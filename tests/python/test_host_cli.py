@@ -135,7 +135,11 @@ def test_log_over_pty_ends_cleanly_when_pty_closes(tmp_path):
     pty = _Pty()
     out = tmp_path / "pty.csv"
     th, res = _run_in_thread(["log", "--port", pty.path, "-o", str(out), "-q", "--duration", "30"])
-    time.sleep(0.5)  # let pyserial open the port
+    part = tmp_path / "pty.csv.part"
+    deadline = time.monotonic() + 20
+    while not part.exists() and time.monotonic() < deadline:  # the .part file appears once the port is open
+        time.sleep(0.01)
+    assert part.exists()
     os.close(pty.slave)  # only orient holds the slave now
     # Write in pieces that split frames, like a UART would.
     for i in range(0, len(data), 777):
@@ -247,18 +251,27 @@ class _FakeDevice(threading.Thread):
         self.stop = threading.Event()
         self.seen = []
 
+    def _send(self, frame):
+        try:
+            os.write(self.master, frame)
+        except BlockingIOError:
+            pass  # nobody reading and the pty buffer full: drop the frame, as orientd does
+
     def run(self):
         import select
 
+        os.set_blocking(self.master, False)
         t = 0
         while not self.stop.is_set():
             r, _, _ = select.select([self.master], [], [], 0.01)
             t += 10_000
             try:
-                os.write(self.master, self.enc.orientation(t, (1, 0, 0, 0)))
+                self._send(self.enc.orientation(t, (1, 0, 0, 0)))
                 if not r:
                     continue
                 data = os.read(self.master, 4096)
+            except BlockingIOError:
+                continue
             except OSError:
                 return
             for m in self.dec.feed(data):
@@ -267,15 +280,15 @@ class _FakeDevice(threading.Thread):
                 self.seen.append(m)
                 if m.cmd == P.CMD_GET_VERSION:
                     res = bytes([1, 0, 1, 0]) + b"mpu9250".ljust(16, b"\0")
-                    os.write(self.master, self.enc.reply(t, m.cmd, 0, m.seq, res))
+                    self._send(self.enc.reply(t, m.cmd, 0, m.seq, res))
                 elif m.cmd == P.CMD_SET_RATE:
                     hz = np.frombuffer(m.args, "<f4")[0]
                     st = 0 if 0 < hz <= 1000 else 2
-                    os.write(self.master, self.enc.reply(t, m.cmd, st, m.seq, m.args if st == 0 else b""))
+                    self._send(self.enc.reply(t, m.cmd, st, m.seq, m.args if st == 0 else b""))
                 elif m.cmd == P.CMD_ZERO_HEADING:
                     pass  # this fake never answers ZERO_HEADING: the host must time out cleanly
                 else:
-                    os.write(self.master, self.enc.reply(t, m.cmd, 1, m.seq))
+                    self._send(self.enc.reply(t, m.cmd, 1, m.seq))
 
 
 def test_send_commands_replies_and_timeout(capsys):
@@ -376,7 +389,7 @@ def test_live_plot_blit_update(tmp_path):
     for i in range(150):
         lp.buf.add(i * 0.01, quat_from_rpy(np.array([0, 0, i * 0.01])), (0, 0, i * 0.01))
     artists = lp.update()
-    assert len(artists) == 11
+    assert len(artists) == 10 and "frames/s" in lp.status
     x, y = lp.q_lines[0].get_data()
     assert len(x) == 150 and x[-1] == 0 and x[0] == pytest.approx(-1.49)
     fig.canvas.draw()
@@ -493,3 +506,31 @@ def test_listen_terminal_display():
     assert run_listen(Once(), out=out, err=err, tty=True) == 0
     assert "roll" in out.text and "frames/s" in out.text and "\x1b[K" in out.text
     assert "once: end" in err.text
+
+
+def test_eval_on_a_broad_trial(tmp_path, capsys):
+    from pathlib import Path
+
+    shared = Path(__file__).resolve().parents[2].parent / "shared" / "datasets" / "broad"
+    trial = shared / "02_undisturbed_slow_rotation_B.hdf5"
+    if not trial.exists():
+        pytest.skip(f"BROAD data not found at {trial} (../shared is absent)")
+    pytest.importorskip("h5py")
+    from imusim.importers import import_broad
+    from orient.trace import write_trace
+
+    tr = import_broad(trial)
+    tpath = tmp_path / "broad.csv"
+    write_trace(str(tpath), tr)
+    # The truth turned 1 deg about world z, written as orientd --replay would (NaN rows where truth is lost).
+    est = quat_mul(quat_from_axis_angle(np.array([0, 0, 1.0]), np.radians(1.0)), tr.quat)
+    rows = [f"{float(t)!r}," + ",".join("" if not np.isfinite(v) else repr(float(v)) for v in q)
+            for t, q in zip(tr.t, est)]
+    epath = tmp_path / "est.csv"
+    epath.write_text("t,qw,qx,qy,qz\n" + "\n".join(rows) + "\n")
+    assert main(["eval", str(epath), str(tpath)]) == 0
+    out = capsys.readouterr().out
+    scored = int((tr.moving & np.isfinite(tr.quat).all(axis=1)).sum())
+    assert f"scored {scored} samples" in out
+    vals = {line.split()[0]: float(line.split()[2]) for line in out.splitlines() if "RMSE" in line}
+    assert vals["heading"] == pytest.approx(1.0, abs=1e-3) and vals["inclination"] < 1e-3

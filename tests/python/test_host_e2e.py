@@ -109,6 +109,16 @@ def test_orientd_sim_over_pty_logged_matches_truth(tmp_path):
     tr = read_trace(str(trace))
     gyr_ok = np.isfinite(log_as_trace.gyr).all(axis=1)
     assert gyr_ok.mean() > 0.95
+    # The device timestamps are the trace's sample times; at equal times the samples agree within the simulated
+    # MPU-9250's quantization (gyro LSB 1e-3 rad/s at 2000 deg/s, accelerometer 5e-3 m/s^2 at 16 g, AK8963 0.15 uT).
+    j = np.clip(np.searchsorted(tr.t, log_as_trace.t - 1e-7), 0, len(tr) - 1)
+    same = (np.abs(tr.t[j] - log_as_trace.t) < 1e-6) & gyr_ok
+    assert same.mean() > 0.9
+    assert np.abs(log_as_trace.gyr[same] - tr.gyr[j[same]]).max() < 2e-3
+    assert np.abs(log_as_trace.acc[same] - tr.acc[j[same]]).max() < 1e-2
+    has_mag = same & np.isfinite(log_as_trace.mag).all(axis=1)
+    assert has_mag.sum() > 0.3 * same.sum()
+    assert np.abs(log_as_trace.mag[has_mag] - tr.mag[j[has_mag]]).max() < 0.5
     # After the estimator settles (first second), inclination stays within 2 deg in 6D for this smooth motion.
     r = evaluate_files(str(out), str(trace))
     settled = r.t > 1.0
@@ -116,7 +126,6 @@ def test_orientd_sim_over_pty_logged_matches_truth(tmp_path):
     incl = incl[np.isfinite(incl)]
     assert len(incl) > 0.5 * settled.sum()
     assert np.sqrt(np.mean(incl ** 2)) < 2.0, f"inclination RMSE {np.sqrt(np.mean(incl ** 2)):.2f} deg"
-    assert np.abs(log_as_trace.gyr[gyr_ok][:, 2]).max() <= np.abs(tr.gyr[:, 2]).max() * 1.05 + 0.01
 
 
 def test_orient_send_to_orientd(tmp_path, capsys):

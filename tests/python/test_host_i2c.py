@@ -140,3 +140,19 @@ def test_record_errors_are_clear(capsys):
     assert main(["record", "--bus", "fake:lsm6dso", "--imu", "mpu6050", "-o", "/nonexistent/x.csv",
                  "--count", "2"]) == 1
     assert "no device acknowledges at 0x68" in capsys.readouterr().err
+
+
+def test_record_icm42688_and_probe():
+    src = _source_trace()
+    bus = F.FakeBus()
+    bus.add_icm42688(0x68, F.Source(src))
+    assert {a: p for a, p, _, _ in scan(bus)} == {0x68: "ICM-42688-P"}
+    tr = record(bus, "icm42688", rate=200.0, count=100, gyro_dps=1000, acc_g=8, clock=bus.clock, sleep=bus.sleep)
+    assert float(tr.meta["rate_hz"]) == 200.0 and tr.mag is None
+    assert np.median(np.diff(tr.t)) == pytest.approx(0.005, rel=0.05)
+    k0 = _match_rows(tr.gyr, src.gyr, math.radians(1 / 32.8))
+    assert np.abs(tr.acc - src.acc[k0:k0 + 100]).max() <= 9.80665 / 4096
+    mpu_bus = F.FakeBus()
+    mpu_bus.add_mpu9250(0x68)
+    with pytest.raises(RecordError, match="expected 0x47"):
+        record(mpu_bus, "icm42688", count=1, clock=mpu_bus.clock, sleep=mpu_bus.sleep)

@@ -449,17 +449,39 @@ def test_systemd_notify(tmp, trace3):
     s.settimeout(5)
     try:
         env = dict(os.environ, NOTIFY_SOCKET=path, WATCHDOG_USEC="200000")
-        p = subprocess.run([str(ORIENTD), "--imu", "sim", "--trace", str(trace3), "--port", "-", "--realtime",
-                            "--duration", "1.0"], capture_output=True, timeout=60, env=env)
-        assert p.returncode == 0, p.stderr.decode()
+        p = start(["--imu", "sim", "--trace", trace3, "--port", "-", "--realtime", "--duration", "1.0"],
+                  stdout=subprocess.DEVNULL, stdin=subprocess.DEVNULL, env=env)
         got = []
-        s.settimeout(0.5)
-        try:
-            while True:
+        s.settimeout(0.2)
+        while p.poll() is None or not got or got[-1] != "STOPPING=1":
+            try:
                 got.append(s.recv(256).decode())
-        except socket.timeout:
-            pass
+            except socket.timeout:
+                if p.poll() is not None:
+                    break
+        assert p.wait(10) == 0, p.stderr.read().decode()
     finally:
         s.close()
     assert got[0] == "READY=1" and got[-1] == "STOPPING=1", got
     assert 6 <= got.count("WATCHDOG=1") <= 15, got  # every 100 ms over about 1 s
+
+
+@pytest.mark.parametrize("part", ["mpu6050", "mpu6500", "mpu9250", "lsm6dso", "lsm6dso+qmc5883l", "icm42688",
+                                  "icm42688+qmc5883l"])
+def test_every_simulated_part(trace3, part):
+    """Each simulated board through its real driver: continuous stream at the part's rate, gyro integration on truth
+    (LSM6DSO runs at its own 208 Hz ODR, resampling the 200 Hz trace; ICM-42688 timestamps from its FIFO)."""
+    p = subprocess.run([str(ORIENTD), "--imu", "sim", "--sim-part", part, "--trace", str(trace3), "--port", "-",
+                        "--fast", "--mode", "gyro"], capture_output=True, timeout=60)
+    assert p.returncode == 0, p.stderr.decode()
+    dec, msgs = decode(p.stdout)
+    rate = 208.0 if part.startswith("lsm6dso") else 200.0
+    ori = by_type(msgs, P.Orientation)
+    assert dec.counters.rejected == 0 and dec.counters.dropped_frames == 0
+    dt = np.diff([o.t_us for o in ori])
+    assert np.all(np.abs(dt - 1e6 / rate) <= 1), np.unique(dt)
+    assert len(ori) > 0.9 * 3.0 * rate
+    trace = read_trace(trace3)
+    t = np.array([o.t for o in ori])
+    ang = np.degrees(R.quat_angle_between(np.array([o.q for o in ori]), truth_at(trace, t)))
+    assert np.median(ang) < 0.5 and ang.max() < 1.5, (part, np.median(ang), ang.max())

@@ -434,3 +434,37 @@ def test_bulk_matches_incremental_on_large_streams_and_is_fast_path():
     assert out.tobytes() == arr.tobytes()
     d = P.Decoder()
     assert P.orientation_array(d.feed(buf)).tobytes() == arr.tobytes()
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_sequence_tracker_vectorized_equals_scalar(seed):
+    rng = np.random.default_rng(seed)
+    seqs, ts = [], []
+    s, t = int(rng.integers(0, 65536)), 0
+    for _ in range(5000):
+        r = rng.random()
+        if r < 0.80:
+            s += 1
+        elif r < 0.88:
+            s += int(rng.integers(2, 50))        # gap
+        elif r < 0.93:
+            s -= int(rng.integers(1, 20))        # late frame (or a repeat)
+        elif r < 0.97 and seqs:
+            seqs.append(seqs[-1])               # duplicate
+            ts.append(ts[-1])
+            continue
+        else:
+            s += int(rng.integers(2000, 60000))  # far jump: forward gap or restart
+        t += 1000
+        seqs.append(s & 0xFFFF)
+        ts.append(t)
+    seq, tt = np.array(seqs, np.uint16), np.array(ts, np.uint64)
+    c1, c2 = P.Counters(), P.Counters()
+    a, b = P.SeqTracker(c1), P.SeqTracker(c2)
+    keep1 = [a.update(int(x), int(y)) for x, y in zip(seq, tt)]
+    cut = int(rng.integers(0, len(seq)))
+    keep2 = np.concatenate([b.update_many(seq[:cut], tt[:cut]), b.update_many(seq[cut:], tt[cut:])])
+    assert keep2.tolist() == keep1
+    assert c1 == c2
+    assert c1.duplicates > 0 and c1.reordered > 0 and c1.seq_gaps > 0 and c1.seq_resets > 0
+    assert np.array_equal(a.seen, b.seen) and a.head == b.head

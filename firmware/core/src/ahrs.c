@@ -3,10 +3,12 @@
  *
  * Structure (see orient/ahrs_state.h): q = h (x) a (x) g. The ideas are VQF's (Laidig & Seel 2023,
  * doi:10.1016/j.inffus.2022.10.014): accelerometer low-pass filtered in an almost-inertial frame, rest
- * detection for bias estimation, magnetic disturbance detection on field norm and dip. The formulation is
- * leaner: first-order filters (gain dt / (tau + dt), exact for any dt, so jitter and changed rates need no
- * recomputed coefficients), a per-axis bias loop driven by the corrections instead of a 3x3 Kalman filter,
- * and a heading correction kept as a quaternion so that no trigonometry is needed per sample.
+ * detection for bias estimation, in-motion bias estimation from the inclination corrections, magnetic
+ * disturbance detection on field norm and dip. The formulation is leaner: first-order filter stages (gain
+ * dt / (tau + dt), valid for any dt, so jitter and changed rates need no recomputed coefficients), a scalar
+ * least-mean-squares bias update at a decimated rate instead of a 3x3 Kalman filter, and a heading correction
+ * kept as a quaternion. Added: online hard-iron estimation from gyro-aided sample pairs (a magnet fixed to the
+ * sensor), and an optional output prediction over the sensor's delay (settings.latency, off by default).
  */
 #include <math.h>
 #include <stddef.h>
@@ -16,9 +18,10 @@
 #include "orient/vec3.h"
 
 /*
- * Defaults: one set for all sensors, rates and trials. Time constants were tuned on the BROAD benchmark
- * (bench/bench_broad.py) with all twelve trials together; the noise figures are those of typical MEMS
- * consumer IMUs (gyro noise density ~0.01 deg/s/sqrt(Hz), e.g. BMI160 datasheet table 1: 0.007).
+ * Defaults: one set for all sensors, rates and trials. Time constants and thresholds were tuned on the BROAD
+ * benchmark (bench/bench_broad.py) with all twelve trials together (coordinate search on the mean scores);
+ * latency stays 0 because it is a property of a sensor, not of the filter. The noise figures are those of typical MEMS
+ * consumer IMUs (gyro noise density ~0.01 deg/s/sqrt(Hz); the BMI160 datasheet gives 0.007).
  */
 const orient_ahrs_settings orient_ahrs_default_settings = {
     .integrator = ORIENT_INTEGRATOR_EXP,
@@ -53,6 +56,7 @@ const orient_ahrs_settings orient_ahrs_default_settings = {
     .hi_min_info = OR_R(0.3),
     .hi_max = OR_R(100.0),
     .hi_min = OR_R(3.0),
+    .hi_restart = OR_R(15.0),
     .mag_delay_comp = false,
     .latency = OR_R(0.0),
     .gyr_noise = OR_R(0.00017), /* 0.01 deg/s/sqrt(Hz) */
@@ -331,7 +335,8 @@ static void acc_update(orient_ahrs *e, orient_vec3 acc, orient_real dt)
     orient_real tau = s->tau_acc;
     orient_real k = gain(dt, tau);
     e->acc_n += OR_R(1.0);
-    if (k < OR_R(1.0) / e->acc_n) {
+    bool warm = k >= OR_R(1.0) / e->acc_n;
+    if (!warm) {
         k = OR_R(1.0) / e->acc_n;
     } else {
         e->acc_n = OR_R(1.0) / k; /* cap: the warm-up is over */
@@ -354,7 +359,7 @@ static void acc_update(orient_ahrs *e, orient_vec3 acc, orient_real dt)
     }
     e->a = orient_quat_normalize(orient_quat_mul(c, e->a));
 
-    if (s->tau_bias_motion > OR_R(0.0) && e->acc_n >= OR_R(0.999) / k) {
+    if (s->tau_bias_motion > OR_R(0.0) && warm) {
         motion_bias_update(e, c, dt);
     }
     /* inclination variance: the filtered direction's noise plus what the gyro adds meanwhile */
@@ -475,7 +480,20 @@ static void hard_iron_update(orient_ahrs *e, orient_vec3 mag, double t)
     orient_vec3 bb = orient_vec3_make(z[1], z[2], z[3]);
     orient_real nb = orient_vec3_norm(bb);
     if (nb <= s->hi_max) {
-        e->hi = nb >= s->hi_min ? bb : orient_vec3_make(0, 0, 0);
+        orient_vec3 applied = nb >= s->hi_min ? bb : orient_vec3_make(0, 0, 0);
+        if (orient_vec3_norm(orient_vec3_sub(applied, e->hi)) > s->hi_min) {
+            /* the corrected field's norm and dip change: learn the reference again (from the next stable field) */
+            e->mag_have_ref = false;
+            e->mag_cand_t = 0;
+            e->mag_cand_norm = -1;
+            /* and the heading, which was referenced to the uncorrected field: average it afresh (fast start)
+             * when the change is large enough to have turned it by degrees */
+            if (orient_vec3_norm(orient_vec3_sub(applied, e->hi)) > s->hi_restart) {
+                e->mag_n = 0;
+                e->mag_warm_done = false;
+            }
+        }
+        e->hi = applied;
         e->hi_delay = z[0];
     }
 }

@@ -112,8 +112,8 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Read raw samples from an I2C IMU with smbus2 (no firmware) into a trace file "
                                    "(see orient.record for the register setup).")
     _bus_arg(p)
-    p.add_argument("--imu", required=True, help="mpu6050 | mpu6500 | mpu9250 | lsm6dso")
-    p.add_argument("--addr", type=lambda v: int(v, 0), help="I2C address (default 0x68, LSM6DSO 0x6a)")
+    p.add_argument("--imu", required=True, help="mpu6050 | mpu6500 | mpu9250 | lsm6dso | icm42688")
+    p.add_argument("--addr", type=lambda v: int(v, 0), help="I2C address (default 0x68; LSM6DSO 0x6a)")
     p.add_argument("-o", "--output", required=True, help="trace CSV to write")
     p.add_argument("--rate", type=_positive, default=200.0, help="sample rate in Hz (default 200)")
     p.add_argument("--duration", type=_positive, help="stop after S seconds")
@@ -209,13 +209,12 @@ def _run(args) -> int:
 
         return LivePlot(link, window=args.window).run(args.output, args.duration, size)
     if cmd in ("probe", "record"):
+        name = args.bus if not args.bus.isdigit() else f"/dev/i2c-{args.bus}"
         try:
             bus = open_bus(args.bus)
         except (OSError, ValueError) as e:
-            print(f"orient {cmd}: cannot open I2C bus {args.bus}: {getattr(e, 'strerror', None) or e}",
-                  file=sys.stderr)
+            print(f"orient {cmd}: cannot open I2C bus {name}: {getattr(e, 'strerror', None) or e}", file=sys.stderr)
             return 1
-        name = args.bus if not args.bus.isdigit() else f"/dev/i2c-{args.bus}"
         try:
             if cmd == "probe":
                 from orient.probe import run_probe

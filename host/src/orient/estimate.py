@@ -56,17 +56,62 @@ def read_estimate(path: str) -> Estimate:
     missing = [c for c in ("t",) + QCOLS if c not in header]
     if missing:
         raise EstimateError(f"{name}:{i + 1}: header lacks column(s) {', '.join(missing)}")
+    data = lines[i + 1:]
+    while data and not data[-1].strip():
+        data.pop()  # blank lines at the end are allowed
+    cols = _fast_columns(data, header)
+    if cols is None:
+        cols = _slow_columns(data, header, name, i + 2)
+    nrows = len(data)
+    t = cols["t"]
+    if not np.isfinite(t).all():
+        k = int(np.flatnonzero(~np.isfinite(t))[0])
+        raise EstimateError(f"{name}:{i + 2 + k}: column 't' is empty or not finite")
+    bad = np.flatnonzero(np.diff(t) <= 0)
+    if len(bad):
+        raise EstimateError(f"{name}:{i + 3 + int(bad[0])}: t does not increase ({t[bad[0]]:.9g} then "
+                            f"{t[bad[0] + 1]:.9g})")
+    q = np.stack([cols[c] for c in QCOLS], axis=1) if nrows else np.zeros((0, 4))
+    partial = np.isnan(q).any(axis=1) & ~np.isnan(q).all(axis=1)
+    if partial.any():
+        k = int(np.flatnonzero(partial)[0])
+        raise EstimateError(f"{name}:{i + 2 + k}: quaternion partly empty")
+    return Estimate(t, q, cols, name)
+
+
+def _fast_columns(data, header) -> Optional[Dict[str, np.ndarray]]:
+    """All columns with numpy's string-to-float conversion; None when anything is irregular (the slow path then
+    finds and names the problem)."""
+    ncol = len(header)
+    try:
+        fields = [line.split(",") for line in data]
+        if any(len(f) != ncol for f in fields):
+            return None
+        arr = np.array(fields, dtype=str).reshape(len(data), ncol)
+        arr = np.char.strip(arr)
+        arr = np.where(arr == "", "nan", arr)
+        out = {}
+        for j, col in enumerate(header):
+            try:
+                out[col] = arr[:, j].astype(float)
+            except ValueError:
+                if col in ("t",) + QCOLS:
+                    return None
+        return out
+    except (ValueError, MemoryError):
+        return None
+
+
+def _slow_columns(data, header, name: str, first_line: int) -> Dict[str, np.ndarray]:
     ncol = len(header)
     rows = []
-    for k in range(i + 1, len(lines)):
-        line = lines[k]
+    for k, line in enumerate(data):
+        ln = first_line + k
         if not line.strip():
-            if any(x.strip() for x in lines[k + 1:]):
-                raise EstimateError(f"{name}:{k + 1}: blank line before more data")
-            break
+            raise EstimateError(f"{name}:{ln}: blank line before more data")
         parts = line.split(",")
         if len(parts) != ncol:
-            raise EstimateError(f"{name}:{k + 1}: {len(parts)} fields, the header has {ncol}")
+            raise EstimateError(f"{name}:{ln}: {len(parts)} fields, the header has {ncol}")
         vals = []
         for col, p in zip(header, parts):
             p = p.strip()
@@ -78,7 +123,7 @@ def read_estimate(path: str) -> Estimate:
             except ValueError:
                 vals.append(None)
                 if col in ("t",) + QCOLS:
-                    raise EstimateError(f"{name}:{k + 1}: column {col!r}: {p!r} is not a number") from None
+                    raise EstimateError(f"{name}:{ln}: column {col!r}: {p!r} is not a number") from None
         rows.append(vals)
     cols: Dict[str, np.ndarray] = {}
     for j, col in enumerate(header):
@@ -86,20 +131,7 @@ def read_estimate(path: str) -> Estimate:
         if any(v is None for v in vals):
             continue  # a text column (not ours); ignored like unknown trace columns
         cols[col] = np.array(vals, dtype=float)
-    t = cols["t"]
-    if not np.isfinite(t).all():
-        k = int(np.flatnonzero(~np.isfinite(t))[0])
-        raise EstimateError(f"{name}:{i + 2 + k}: column 't' is empty or not finite")
-    bad = np.flatnonzero(np.diff(t) <= 0)
-    if len(bad):
-        raise EstimateError(f"{name}:{i + 3 + int(bad[0])}: t does not increase ({t[bad[0]]:.9g} then "
-                            f"{t[bad[0] + 1]:.9g})")
-    q = np.stack([cols[c] for c in QCOLS], axis=1) if rows else np.zeros((0, 4))
-    partial = np.isnan(q).any(axis=1) & ~np.isnan(q).all(axis=1)
-    if partial.any():
-        k = int(np.flatnonzero(partial)[0])
-        raise EstimateError(f"{name}:{i + 2 + k}: quaternion partly empty")
-    return Estimate(t, q, cols, name)
+    return cols
 
 
 def match_times(est_t: np.ndarray, trace_t: np.ndarray, tol: Optional[float] = None) -> np.ndarray:

@@ -1,5 +1,6 @@
 """A register-level simulated I2C bus with the interface of smbus2's ``SMBus``, for tests and bring-up without
-hardware. It serves an MPU-9250 (with its AK8963 magnetometer behind the I2C bypass) and an LSM6DSO from a trace
+hardware. It serves an MPU-9250 (with its AK8963 magnetometer behind the I2C bypass; or as an MPU-6050/6500), an
+LSM6DSO and an ICM-42688-P from a trace
 or from constant values, with data-ready flags, full-scale ranges, output data rates and the register byte order
 of the real parts. Time is simulated: every transfer advances the bus clock by ``transfer_s`` and ``sleep()``
 advances it further, so a reader using ``bus.clock``/``bus.sleep`` is deterministic.
@@ -8,6 +9,7 @@ Register maps (values cited where they are used):
 - MPU-9250: InvenSense RM-MPU-9250A-00 rev 1.6 (register map) and PS-MPU-9250A-01 rev 1.1 (product spec).
 - AK8963: AKM AK8963 datasheet MS1356-E-02 (register descriptions).
 - LSM6DSO: ST DS12140 (register descriptions), AN5192.
+- ICM-42688-P: TDK DS-000347 (register map, bank 0).
 Unsupported transfers to a present device behave like the part (unused registers read 0); an absent address
 raises OSError(ENXIO) like i2c-dev does when nobody acknowledges.
 """
@@ -279,6 +281,69 @@ class FakeLSM6DSO(Device):
             self.last_k = -1
 
 
+class FakeICM42688(Device):
+    """ICM-42688-P (WHO_AM_I 0x75 = 0x47), accelerometer and gyroscope in low-noise mode, no FIFO."""
+
+    # Bank 0 registers, TDK DS-000347 (ICM-42688-P datasheet) section 14.
+    DEVICE_CONFIG, ACCEL_DATA_X1, INT_STATUS, PWR_MGMT0 = 0x11, 0x1F, 0x2D, 0x4E
+    GYRO_CONFIG0, ACCEL_CONFIG0, WHO_AM_I = 0x4F, 0x50, 0x75
+    # GYRO_ODR / ACCEL_ODR codes (bits 3:0) in Hz.
+    ODR = {1: 32000.0, 2: 16000.0, 3: 8000.0, 4: 4000.0, 5: 2000.0, 6: 1000.0, 7: 200.0, 8: 100.0, 9: 50.0,
+           10: 25.0, 11: 12.5, 15: 500.0}
+
+    def __init__(self, bus, source: Source):
+        super().__init__(bus)
+        self.source = source
+        self._reset()
+
+    def _reset(self) -> None:
+        self.regs[:] = bytes(256)
+        self.regs[self.WHO_AM_I] = 0x47
+        self.regs[self.GYRO_CONFIG0] = 0x06  # +-2000 dps, 1 kHz (reset value)
+        self.regs[self.ACCEL_CONFIG0] = 0x06  # +-16 g, 1 kHz
+        self.t_on = self.bus.t
+        self.status_k = -1
+
+    def _k(self) -> int:
+        if self.regs[self.PWR_MGMT0] & 0x0F != 0x0F:  # gyro and accelerometer both in low-noise mode
+            return -1
+        r = self.ODR.get(self.regs[self.GYRO_CONFIG0] & 0x0F, 0.0)
+        return int(math.floor((self.bus.t - self.t_on) * r)) if r else -1
+
+    def read(self, reg: int) -> int:
+        if reg == self.INT_STATUS:
+            # DATA_RDY_INT (bit 3), cleared when INT_STATUS is read (INT_CONFIG0 reset value).
+            k = self._k()
+            ready = k >= 0 and k > self.status_k
+            self.status_k = max(self.status_k, k)
+            return 0x08 if ready else 0x00
+        if reg == self.ACCEL_DATA_X1:
+            k = self._k()
+            if k >= 0:
+                gyr, acc, _ = self.source.at(k)
+                # FS_SEL (bits 7:5): gyro 2000/1000/500/250 dps = 16.4/32.8/65.5/131 LSB/(deg/s); accelerometer
+                # 16/8/4/2 g = 2048/4096/8192/16384 LSB/g (datasheet section 3).
+                lsb_g = 16.4 * (1 << (self.regs[self.GYRO_CONFIG0] >> 5))
+                lsb_a = 2048.0 * (1 << (self.regs[self.ACCEL_CONFIG0] >> 5))
+                vals = [_i16(a / G * lsb_a) for a in acc] + [_i16(math.degrees(w) * lsb_g) for w in gyr]
+                out = []
+                for v in vals:
+                    out += _be(v)  # big-endian (INTF_CONFIG0 SENSOR_DATA_ENDIAN reset value)
+                self.regs[self.ACCEL_DATA_X1:self.ACCEL_DATA_X1 + 12] = bytes(out)
+        return self.regs[reg]
+
+    def write(self, reg: int, val: int) -> None:
+        if reg == self.WHO_AM_I:
+            return
+        if reg == self.DEVICE_CONFIG and val & 0x01:  # SOFT_RESET_CONFIG
+            self._reset()
+            return
+        super().write(reg, val)
+        if reg in (self.PWR_MGMT0, self.GYRO_CONFIG0):
+            self.t_on = self.bus.t
+            self.status_k = -1
+
+
 class FakeBus:
     """Same methods as smbus2.SMBus (the subset Orient uses): read/write byte, byte data, word data, i2c block
     data, write_quick, close, context manager. ``devices`` maps 7-bit addresses to Device objects."""
@@ -303,6 +368,11 @@ class FakeBus:
 
     def add_lsm6dso(self, addr: int = 0x6A, source: Optional[Source] = None) -> FakeLSM6DSO:
         d = FakeLSM6DSO(self, source or Source())
+        self.devices[addr] = d
+        return d
+
+    def add_icm42688(self, addr: int = 0x68, source: Optional[Source] = None) -> FakeICM42688:
+        d = FakeICM42688(self, source or Source())
         self.devices[addr] = d
         return d
 
@@ -382,8 +452,8 @@ class FakeBus:
 
 
 def fake_bus_from_spec(spec: str) -> FakeBus:
-    """A bus from ``fake[:PART[=TRACE.csv]][,PART...]``: PART is mpu9250, mpu6500, mpu6050 (at 0x68) or lsm6dso
-    (at 0x6A); plain ``fake`` gives an MPU-9250 and an LSM6DSO at rest."""
+    """A bus from ``fake[:PART[=TRACE.csv]][,PART...]``: PART is mpu9250, mpu6500, mpu6050 (at 0x68), lsm6dso
+    (at 0x6A) or icm42688 (at 0x69); plain ``fake`` gives an MPU-9250 and an LSM6DSO at rest."""
     from orient.trace import read_trace
 
     body = spec[len("fake"):].lstrip(":")
@@ -397,6 +467,8 @@ def fake_bus_from_spec(spec: str) -> FakeBus:
             bus.add_mpu9250(0x68, src, {"mpu9250": 0x71, "mpu6500": 0x70, "mpu6050": 0x68}[name])
         elif name == "lsm6dso":
             bus.add_lsm6dso(0x6A, src)
+        elif name == "icm42688":
+            bus.add_icm42688(0x69, src)
         else:
-            raise ValueError(f"fake bus: unknown part {name!r} (mpu9250, mpu6500, mpu6050, lsm6dso)")
+            raise ValueError(f"fake bus: unknown part {name!r} (mpu9250, mpu6500, mpu6050, lsm6dso, icm42688)")
     return bus

@@ -248,26 +248,37 @@ class LivePlot:
         self.axis_lines = _draw_axes3d(ax3, np.zeros((0, 4)))
         for ln in self.axis_lines:
             ln.set_animated(True)
-        self.text = ax_q.text(0.0, 1.12, "", transform=ax_q.transAxes, fontsize=8, animated=True)
+        self._title_t = 0.0
         fig.subplots_adjust(left=0.06, right=0.98, bottom=0.07, top=0.9, wspace=0.15, hspace=0.35)
         return fig
 
     def artists(self) -> list:
-        return self.q_lines + self.e_lines + self.axis_lines + [self.text]
+        return self.q_lines + self.e_lines + self.axis_lines
 
     def update(self, _frame=None) -> list:
         t, q, rpy, count = self.buf.snapshot()
         ok = np.isfinite(t)
         if ok.any():
-            tn = t[ok] - t[ok][-1]
+            idx = np.flatnonzero(ok)
+            last = idx[-1]
+            # At most ~2000 points per line: more than the axes have pixels, and the redraw cost grows with them.
+            idx = idx[::-1][::max(1, len(idx) // 2000)][::-1]
+            tn = t[idx] - t[last]
             for k, ln in enumerate(self.q_lines):
-                ln.set_data(tn, q[ok, k])
+                ln.set_data(tn, q[idx, k])
             for k, ln in enumerate(self.e_lines):
-                ln.set_data(tn, np.degrees(rpy[ok, k]))
-            tips = _axes_tips(q[ok][-1:])[0]
+                ln.set_data(tn, np.degrees(rpy[idx, k]))
+            tips = _axes_tips(q[last:last + 1])[0]
             for k, ln in enumerate(self.axis_lines):
                 ln.set_data_3d([0, tips[k, 0]], [0, tips[k, 1]], [0, tips[k, 2]])
-        self.text.set_text(self.session.status_line())
+        now = time.monotonic()
+        if now - self._title_t >= 1.0:
+            # The status line goes to the window title once a second: text is the costliest thing to blit.
+            self._title_t = now
+            self.status = self.session.status_line().strip()
+            manager = getattr(self.fig.canvas, "manager", None)
+            if manager is not None:
+                manager.set_window_title(f"orient plot {self.session.link.name}: {self.status}")
         return self.artists()
 
     def run(self, out: Optional[str], duration: Optional[float], size_px: tuple = (1200, 800)) -> int:

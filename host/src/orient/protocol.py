@@ -31,7 +31,8 @@ HEADER_SIZE = 12
 CRC_SIZE = 4
 MIN_PACKET = HEADER_SIZE + CRC_SIZE
 MAX_PACKET = 250
-# "a COBS frame is at most 253 bytes with its delimiter" (PROTOCOL.md, Framing): longer frames are oversize.
+# PROTOCOL.md "Receiving", rule 1: more than 252 bytes between delimiters is oversize (251 for the largest
+# packet plus one byte of slack for a non-canonical encoder).
 MAX_ENCODED = 252
 MAX_TEXT = 200
 
@@ -300,7 +301,8 @@ def _need(r: bytes, n: int, cmd: int) -> None:
 
 @dataclass
 class Counters:
-    """What a decoder saw. Rejected frames are counted once, by the first check they fail (PROTOCOL.md order)."""
+    """What a decoder saw. Rejected frames are counted once, by the first check they fail, in the order of
+    PROTOCOL.md "Receiving" (oversize, bad COBS, packet length, CRC, version, type, body length)."""
 
     frames_ok: int = 0
     bad_cobs: int = 0
@@ -428,8 +430,14 @@ class SeqTracker:
 # --------------------------------------------------------------------------------------------------------------
 # Scalar decoding
 
-def _unpack_f(body: bytes, off: int, n: int) -> Tuple[float, ...]:
-    return struct.unpack_from(f"<{n}f", body, off)
+@lru_cache(maxsize=None)
+def _orientation_struct(content: int) -> struct.Struct:
+    return struct.Struct("<BBH4f" + "3f" * (content & 1) + "3f" * ((content >> 1) & 1) + "2f" * ((content >> 2) & 1))
+
+
+@lru_cache(maxsize=None)
+def _sample_struct(content: int) -> struct.Struct:
+    return struct.Struct("<BB" + "3f" * ((content & 1) + ((content >> 1) & 1) + ((content >> 2) & 1)))
 
 
 def parse_packet(pkt: bytes) -> Union[Tuple[int, int, int, bytes], str]:
@@ -469,27 +477,29 @@ def _body_length_ok(mtype: int, body: bytes) -> bool:
 def message_from(mtype: int, seq: int, t_us: int, body: bytes) -> Message:
     """Build the message of a packet that passed :func:`parse_packet`."""
     if mtype == ORIENTATION:
-        content, mode, flags = struct.unpack_from("<BBH", body, 0)
-        q = _unpack_f(body, 4, 4)
-        off = 20
+        v = _orientation_struct(body[0]).unpack(body)
+        content, mode, flags = v[0], v[1], v[2]
+        q = v[3:7]
+        i = 7
         euler = bias = std = None
         if content & CONTENT_EULER:
-            euler = _unpack_f(body, off, 3)
-            off += 12
+            euler = v[i:i + 3]
+            i += 3
         if content & CONTENT_BIAS:
-            bias = _unpack_f(body, off, 3)
-            off += 12
+            bias = v[i:i + 3]
+            i += 3
         if content & CONTENT_UNCERTAINTY:
-            std = _unpack_f(body, off, 2)
+            std = v[i:i + 2]
         return Orientation(seq, t_us, content, mode, flags, q, euler, bias, std)
     if mtype == SAMPLE:
         content = body[0]
-        off = 2
+        v = _sample_struct(content).unpack(body)
+        i = 2
         vec = []
         for bit in (SAMPLE_GYRO, SAMPLE_ACC, SAMPLE_MAG):
             if content & bit:
-                vec.append(_unpack_f(body, off, 3))
-                off += 12
+                vec.append(v[i:i + 3])
+                i += 3
             else:
                 vec.append(None)
         return Sample(seq, t_us, content, *vec)

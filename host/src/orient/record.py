@@ -8,6 +8,9 @@ Supported parts and what is configured (register values from the datasheets name
   (INT_PIN_CFG 0x37 bit 1): fuse-ROM sensitivity adjustment (ASA, 0x10-0x12), 16-bit continuous mode 2 at 100 Hz
   (CNTL1 0x0A = 0x16), ST1 DRDY, HXL..HZH little-endian, ST2 read to end each sample (HOFL = overflow -> no value),
   axes turned into the accelerometer's frame (x_a = y_m, y_a = x_m, z_a = -z_m, PS-MPU-9250A-01 axis figure).
+- ICM-42688-P (0x68): SOFT_RESET_CONFIG (DEVICE_CONFIG 0x11), FS_SEL and ODR in GYRO_CONFIG0 0x4F /
+  ACCEL_CONFIG0 0x50, low-noise mode in PWR_MGMT0 0x4E, DATA_RDY_INT polled in INT_STATUS 0x2D bit 3, 12 bytes
+  from ACCEL_DATA_X1 0x1F (big-endian accelerometer then gyro). The sensor's own timestamps (FIFO) are not used.
 - LSM6DSO (0x6A): SW_RESET, BDU + IF_INC (CTRL3_C 0x12), ODR and full scale in CTRL1_XL 0x10 / CTRL2_G 0x11,
   GDA polled in STATUS_REG 0x1E, 12 bytes from OUTX_L_G 0x22 (little-endian gyro then accelerometer).
 
@@ -26,7 +29,7 @@ import numpy as np
 
 G = 9.80665
 
-PARTS = {"mpu6050": 0x68, "mpu6500": 0x70, "mpu9250": 0x71, "lsm6dso": 0x6C}
+PARTS = {"mpu6050": 0x68, "mpu6500": 0x70, "mpu9250": 0x71, "lsm6dso": 0x6C, "icm42688": 0x47}
 GYRO_RANGES_DPS = (250, 500, 1000, 2000)
 ACC_RANGES_G = (2, 4, 8, 16)
 LSM_ODR_HZ = (12.5, 26, 52, 104, 208, 416, 833, 1660, 3330, 6660)  # CTRL1_XL / CTRL2_G ODR codes 1..10
@@ -34,7 +37,11 @@ MPU_DLPF_BW = {1: 184, 2: 92, 3: 41, 4: 20, 5: 10, 6: 5}  # DLPF_CFG -> gyro ban
 
 
 class RecordError(Exception):
-    pass
+    """Recording failed; ``partial`` holds the trace of the samples read before the failure (or None)."""
+
+    def __init__(self, msg: str, partial=None):
+        super().__init__(msg)
+        self.partial = partial
 
 
 def _s16(hi: int, lo: int) -> int:
@@ -153,6 +160,38 @@ class _Lsm6dso:
         return [x * self.g_scale for x in v[:3]], [x * self.a_scale for x in v[3:]], None
 
 
+class _Icm42688:
+    ODR = {32000: 1, 16000: 2, 8000: 3, 4000: 4, 2000: 5, 1000: 6, 500: 15, 200: 7, 100: 8, 50: 9, 25: 10, 12.5: 11}
+
+    def __init__(self, bus, addr, rate, gyro_dps, acc_g, sleep):
+        self.bus, self.addr = bus, addr
+        got = bus.read_byte_data(addr, 0x75)
+        if got != 0x47:
+            raise RecordError(f"0x{addr:02x}: WHO_AM_I (0x75) reads 0x{got:02x}, expected 0x47 (ICM-42688-P)")
+        bus.write_byte_data(addr, 0x11, 0x01)  # DEVICE_CONFIG SOFT_RESET_CONFIG; 1 ms before the next access
+        sleep(0.002)
+        hz = min(self.ODR, key=lambda f: (f < rate * 0.999, abs(f - rate)))  # the nearest rate not below
+        self.rate = float(hz)
+        code = self.ODR[hz]
+        fs_g = {2000: 0, 1000: 1, 500: 2, 250: 3}[gyro_dps]
+        fs_a = {16: 0, 8: 1, 4: 2, 2: 3}[acc_g]
+        bus.write_byte_data(addr, 0x4F, (fs_g << 5) | code)  # GYRO_CONFIG0
+        bus.write_byte_data(addr, 0x50, (fs_a << 5) | code)  # ACCEL_CONFIG0
+        bus.write_byte_data(addr, 0x4E, 0x0F)  # PWR_MGMT0: gyro and accelerometer low-noise mode
+        sleep(0.045)  # gyro start-up: no data for 45 ms (datasheet, PWR_MGMT0 note)
+        self.g_scale = math.radians(1.0) / (16.4 * (1 << fs_g))
+        self.a_scale = G / (2048.0 * (1 << fs_a))
+        self.mag = None
+
+    def ready(self) -> bool:
+        return bool(self.bus.read_byte_data(self.addr, 0x2D) & 0x08)  # INT_STATUS DATA_RDY_INT
+
+    def read(self):
+        b = self.bus.read_i2c_block_data(self.addr, 0x1F, 12)  # ACCEL_DATA_X1 .. GYRO_DATA_Z0, big-endian
+        v = [_s16(b[i], b[i + 1]) for i in range(0, 12, 2)]
+        return [x * self.g_scale for x in v[3:]], [x * self.a_scale for x in v[:3]], None
+
+
 def open_imu(bus, part: str, rate: float, gyro_dps: int = 2000, acc_g: int = 16, addr: Optional[int] = None,
              sleep: Callable[[float], None] = time.sleep):
     part = part.lower().replace("-", "")
@@ -163,6 +202,8 @@ def open_imu(bus, part: str, rate: float, gyro_dps: int = 2000, acc_g: int = 16,
     try:
         if part == "lsm6dso":
             return _Lsm6dso(bus, 0x6A if addr is None else addr, rate, gyro_dps, acc_g, sleep)
+        if part == "icm42688":
+            return _Icm42688(bus, 0x68 if addr is None else addr, rate, gyro_dps, acc_g, sleep)
         return _Mpu(bus, 0x68 if addr is None else addr, PARTS[part], rate, gyro_dps, acc_g, sleep)
     except OSError as e:
         raise RecordError(f"{part}: bus transfer failed during setup ({e.strerror or e})") from None
@@ -184,13 +225,15 @@ def record(bus, part: str, rate: float = 200.0, count: Optional[int] = None, dur
     poll = 0.1 / imu.rate
     timeout = max(0.5, 20.0 / imu.rate)
     last = t0
-    errors = 0
+    errors = 0  # consecutive failed transfers (a retry covers a glitch, not a device that went away)
+    failure: Optional[str] = None
     try:
         while (count is None or len(ts) < count) and (duration is None or clock() - t0 < duration):
             try:
                 if not imu.ready():
                     if clock() - last > timeout:
-                        raise RecordError(f"{part}: no data-ready for {timeout:g} s")
+                        failure = f"{part}: no data-ready for {timeout:g} s"
+                        break
                     sleep(poll)
                     continue
                 t = clock()
@@ -198,8 +241,10 @@ def record(bus, part: str, rate: float = 200.0, count: Optional[int] = None, dur
             except OSError as e:
                 errors += 1
                 if errors > 10:
-                    raise RecordError(f"{part}: bus transfers keep failing ({e.strerror or e})") from None
+                    failure = f"{part}: bus transfers keep failing ({e.strerror or e})"
+                    break
                 continue
+            errors = 0
             last = t
             ts.append(t)
             gyr.append(g)
@@ -209,9 +254,12 @@ def record(bus, part: str, rate: float = 200.0, count: Optional[int] = None, dur
         pass
     t = np.asarray(ts) - (ts[0] if ts else 0.0)
     has_mag = imu.mag is not None
-    return Trace(t, np.asarray(gyr).reshape(-1, 3), np.asarray(acc).reshape(-1, 3),
-                 np.asarray(mag).reshape(-1, 3) if has_mag else None,
-                 meta={"source": source or f"orient record --imu {part}", "rate_hz": f"{imu.rate:.9g}"})
+    tr = Trace(t, np.asarray(gyr).reshape(-1, 3), np.asarray(acc).reshape(-1, 3),
+               np.asarray(mag).reshape(-1, 3) if has_mag else None,
+               meta={"source": source or f"orient record --imu {part}", "rate_hz": f"{imu.rate:.9g}"})
+    if failure:
+        raise RecordError(failure, tr if len(tr) else None)
+    return tr
 
 
 def run_record(bus, part: str, out_path: str, rate: float, count: Optional[int], duration: Optional[float],
@@ -219,12 +267,15 @@ def run_record(bus, part: str, out_path: str, rate: float, count: Optional[int],
                sleep=time.sleep) -> int:
     from orient.trace import write_trace
 
+    failure = None
     try:
         tr = record(bus, part, rate, count, duration, gyro_dps, acc_g, addr, clock, sleep,
                     source=f"orient record --imu {part} on {bus_name}")
     except RecordError as e:
-        print(f"orient record: {e}", file=sys.stderr)
-        return 1
+        if e.partial is None:
+            print(f"orient record: {e}", file=sys.stderr)
+            return 1
+        failure, tr = str(e), e.partial  # keep what was read before the failure, like Ctrl-C does
     if len(tr) == 0:
         print("orient record: no sample recorded", file=sys.stderr)
         return 1
@@ -232,6 +283,10 @@ def run_record(bus, part: str, out_path: str, rate: float, count: Optional[int],
         write_trace(out_path, tr)
     except OSError as e:
         print(f"orient record: cannot write {out_path}: {e.strerror or e}", file=sys.stderr)
+        return 1
+    if failure:
+        print(f"orient record: {failure}; the {len(tr)} samples read before are kept in {out_path}",
+              file=sys.stderr)
         return 1
     print(f"orient record: {len(tr)} samples at {tr.meta['rate_hz']} Hz nominal into {out_path}", file=sys.stderr)
     return 0

@@ -64,6 +64,7 @@ typedef struct {
     orient_real hi_min_info;   /* minimum excitation (smallest eigenvalue bound of the normal matrix) */
     orient_real hi_max;        /* uT; larger estimates are not applied (not a hard iron) */
     orient_real hi_min;        /* uT; smaller estimates are not applied (below what the model resolves) */
+    orient_real hi_restart;    /* uT; a change of the applied estimate larger than this restarts the heading average */
     bool mag_delay_comp;       /* compensate the magnetometer's delay against the gyro (estimated with the hard iron) */
     /* s; delay of the gyro samples relative to the motion (e.g. the group delay of the sensor's digital
      * low-pass filter): the output is predicted that far ahead with the latest rate. 0 = none. */
