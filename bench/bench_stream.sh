@@ -62,4 +62,4 @@ wait "$reader" || true
 cpu=$(awk -v c0="$c0" -v c1="$c1" -v w0="$w0" -v w1="$w1" -v hz="$hz" 'BEGIN {printf "%.1f", 100 * (c1 - c0) / hz / (w1 - w0)}')
 echo "orientd --imu sim (mpu9250+ak8963 register models, 9d, all content) at 1000 Hz, ${secs} s, exit $rc"
 echo "  RSS ${rss} KiB (peak ${hwm} KiB); CPU ${cpu} % of one core (user+system, $(nproc) cores shared on this machine)"
-echo "  (the simulation holds the whole trace in memory: $(($(wc -l < "$trace") - 5)) rows, about 80 bytes each)"
+echo "  (the simulation holds the whole trace in memory: $(($(grep -vc "^#" "$trace") - 1)) rows, 72 bytes each with its truth)"

@@ -371,6 +371,20 @@ static void service_port(orientd *d)
     }
 }
 
+/* The reader went away (stdout closed: exit 0, like any filter) or the tty failed (exit 1, for a restart). */
+static bool port_lost(orientd *d)
+{
+    if (!d->port.peer_gone) return false;
+    if (d->port.kind == ORIENT_PORT_STDIO) {
+        logmsg("output closed by the reader; stopping");
+    } else {
+        logmsg("port %s: %s; stopping", d->opt.port, d->port.error);
+        d->exit_code = 1;
+    }
+    d->done = true;
+    return true;
+}
+
 static void maybe_status(orientd *d)
 {
     uint64_t now = now_us(d);
@@ -766,6 +780,7 @@ static void run_sim(orientd *d)
         simimu_advance(d->simdev, tn);
         read_imu(d, tn + d->t_offset);
         maybe_status(d);
+        if (port_lost(d)) break;
         if (simimu_source_ended(d->simdev)) d->trace_ended = true;
         if (d->trace_ended) {
             send_text(d, "trace %s ended after %llu samples", d->opt.trace, (unsigned long long)d->samples);
@@ -793,6 +808,8 @@ static void run_hw(orientd *d)
             }
             if (n > 0) {
                 last_event = orient_clock_us();
+                /* Without the FIFO only the newest sample is still in the data registers. */
+                if (!d->imu.fixed.cfg.use_fifo && n > 1) d->dropped_samples += (uint32_t)(n - 1);
                 read_imu(d, (double)ts_ns * 1e-9);
             }
         } else if (orient_clock_us() - last_event >= (uint64_t)watchdog_ms * 1000u) {
@@ -802,6 +819,7 @@ static void run_hw(orientd *d)
             d->missed_irq += (uint32_t)(d->samples - before);
         }
         maybe_status(d);
+        if (port_lost(d)) break;
     }
 }
 

@@ -485,3 +485,26 @@ def test_every_simulated_part(trace3, part):
     t = np.array([o.t for o in ori])
     ang = np.degrees(R.quat_angle_between(np.array([o.q for o in ori]), truth_at(trace, t)))
     assert np.median(ang) < 0.5 and ang.max() < 1.5, (part, np.median(ang), ang.max())
+
+
+def test_reader_goes_away(trace_long):
+    """stdout closed by its reader: orientd stops at once with exit 0; a tty whose other end disappears (a pulled
+    USB-serial cable): exit 1 with the reason, so that systemd restarts it."""
+    p = start(["--imu", "sim", "--trace", trace_long, "--port", "-", "--fast"])
+    p.stdout.read(5000)
+    p.stdout.close()
+    assert p.wait(10) == 0
+    assert "output closed by the reader" in p.stderr.read().decode()
+    master, slave = os.openpty()
+    path = os.ttyname(slave)
+    p = start(["--imu", "sim", "--trace", trace_long, "--port", path, "--realtime"])
+    try:
+        read_fd(master, p, until=lambda b: len(b) > 2000, seconds=20)
+        os.close(slave)
+        os.close(master)  # the other end is gone: writes to the tty fail with EIO
+        assert p.wait(10) == 1
+    finally:
+        if p.poll() is None:
+            p.kill()
+    err = p.stderr.read().decode()
+    assert "stopping" in err and path in err, err
