@@ -23,14 +23,15 @@ linux_cross() { # triple qemu
   need "$triple-gcc" "apt-get install gcc-$triple"
   need "$qemu" "apt-get install qemu-user"
   echo "== $triple: configure + build ($dir)"
+  mkdir -p "$dir"
   cmake -S . -B "$dir" -G Ninja -DCMAKE_TOOLCHAIN_FILE="$root/cmake/$triple.cmake" \
-        -DCMAKE_BUILD_TYPE=RelWithDebInfo -DORIENT_BUILD_BENCH=OFF >"$dir.configure.log" 2>&1 \
-    || { echo "!! $triple: configure failed, see $dir.configure.log" >&2; tail -20 "$dir.configure.log" >&2; return 1; }
+        -DCMAKE_BUILD_TYPE=RelWithDebInfo -DORIENT_BUILD_BENCH=OFF >"$dir/configure.log" 2>&1 \
+    || { echo "!! $triple: configure failed, see $dir/configure.log" >&2; tail -20 "$dir/configure.log" >&2; return 1; }
   local rc=0
   # Keep going past a failed target, so the tests that did build still run (a missing one fails in CTest).
-  if ! cmake --build "$dir" -j "$jobs" -- -k 0 >"$dir.build.log" 2>&1; then
-    echo "!! $triple: some targets failed to build, see $dir.build.log:" >&2
-    grep -E "^FAILED|error:" "$dir.build.log" | head -20 >&2
+  if ! cmake --build "$dir" -j "$jobs" -- -k 0 >"$dir/build.log" 2>&1; then
+    echo "!! $triple: some targets failed to build, see $dir/build.log:" >&2
+    grep -E "^FAILED|error:" "$dir/build.log" | head -20 >&2
     rc=1
   fi
   file -b "$dir"/tests/c/test_* 2>/dev/null | head -1 | sed 's/^/   binaries: /'

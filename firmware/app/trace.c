@@ -354,7 +354,12 @@ static int parse_number(orient_trace *tr, int col, char *field, double *v)
      * spreadsheets do not, and one file must read the same everywhere. */
     if (end == s || *end != '\0' || strpbrk(s, "xX") != NULL)
         return fail(tr, "column '%s': '%s' is not a number", field_names[col], shown(s, tmp));
-    if (isnan(x)) return 0;
+    if (isnan(x)) {
+        /* Only a plain (signed) "nan" in any case, as the Python reader: strtod also takes "nan(chars)". */
+        const char *q = s + (*s == '-' || *s == '+');
+        if ((q[0] | 0x20) == 'n' && (q[1] | 0x20) == 'a' && (q[2] | 0x20) == 'n' && q[3] == '\0') return 0;
+        return fail(tr, "column '%s': '%s' is not a number", field_names[col], shown(s, tmp));
+    }
     if (errno == ERANGE && fabs(x) > 1.0) /* overflow: strtod gives HUGE_VAL; underflow to ~0 is fine */
         return fail(tr, "column '%s': '%s' is out of range", field_names[col], shown(s, tmp));
     if (isinf(x)) return fail(tr, "column '%s': '%s' is infinite", field_names[col], shown(s, tmp));

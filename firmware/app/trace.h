@@ -17,7 +17,7 @@
  *  - A sensor group (gx,gy,gz), (ax,ay,az), (mx,my,mz), (qw..qz) is all present or all empty at a row; a partial
  *    group is an error. t must be present and finite at every row and strictly increase.
  *  - Values: decimal numbers (strtod syntax in the C locale, but no hex floats), blanks around a field allowed;
- *    nan in any case is "not measured". +-Inf, values out of range (e.g.
+ *    "nan" in any case (optionally signed, no "nan(...)") is "not measured". +-Inf, values out of range (e.g.
  *    1e999, or beyond float range in the single-precision build) and any trailing text are errors. A truth
  *    quaternion whose norm is off 1 by more than ORIENT_TRACE_TRUTH_NORM_TOL is an error (it is not a rotation).
  *    moving is 0 or 1 (empty = unknown, -1).
@@ -48,7 +48,7 @@ typedef struct {
 #define ORIENT_TRACE_MAX_COLUMNS 64
 #define ORIENT_TRACE_ERROR_LEN 512
 #define ORIENT_TRACE_MAX_LINE 4096      /* bytes per line, without the line end */
-#define ORIENT_TRACE_TRUTH_NORM_TOL 1e-2 /* |norm(q) - 1| allowed for a truth quaternion */
+#define ORIENT_TRACE_TRUTH_NORM_TOL 1e-3 /* |norm(q) - 1| allowed for a truth quaternion (as orient.trace) */
 
 typedef struct {
     FILE *fp;

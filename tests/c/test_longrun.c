@@ -11,9 +11,10 @@
  * steps, far below what is checked). The time base is a double t = k*dt, so t reaches 1e6 s in the long run: the
  * estimator must take dt from timestamps that large without losing it.
  * Checked at EVERY update: |q| within 1e-6 of 1, no NaN in q or the bias. Checked after the first 60 s: the 9D
- * total error's maximum and RMS stay under 15 and 3 deg (generous against the 0.7-1.4 deg RMS and 4.5-9.4 deg max
- * seen while the estimator was being tuned, so only a real regression fails). The bias error is printed, not
- * checked (the estimator's own tests own that). The last 10% of the run is reported apart: no slow growth.
+ * total error's maximum and RMS stay under 10 and 2 deg (the estimator shows 0.16 deg RMS, 0.85 deg max here; an
+ * early version showed 1.4 / 9.4 deg, so the bounds catch a divergence or a gross regression, not tuning noise).
+ * The bias error is printed, not checked (the estimator's own tests own that). The last 10% of the run is
+ * reported apart, to show no slow growth.
  */
 #include <math.h>
 #include <stdint.h>
@@ -126,7 +127,7 @@ int main(int argc, char **argv)
     const double gyr_noise = 0.004, acc_noise = 0.05, mag_noise = 0.3; /* rad/s, m/s^2, uT (per sample) */
     const double g_world[3] = {0.0, 0.0, 9.81}, m_world[3] = {0.0, 20.0, -45.0}; /* ENU; field north and down */
     /* Bounds (checked after `settle`): well above what this run shows (printed), well below a failure. */
-    const double max_err_bound = 15.0 * 3.14159265358979 / 180.0, rms_err_bound = 3.0 * 3.14159265358979 / 180.0;
+    const double max_err_bound = 10.0 * 3.14159265358979 / 180.0, rms_err_bound = 2.0 * 3.14159265358979 / 180.0;
     long long n = 1000000, k;
     double max_norm_dev = 0.0, max_err = 0.0, t_max_err = 0.0, sum_sq = 0.0, max_bias_err = 0.0;
     long long nscored = 0, n_nan = 0, n_norm_bad = 0, tail_start;

@@ -181,6 +181,9 @@ static void test_malformed(void)
     EXPECT_ERROR("trailing text", HDR "0,0,0,0,0,0,9.8m/s2\n", 0, 2, "column 'az': '9.8m/s2' is not a number");
     EXPECT_ERROR("hex float", HDR "0,0x1p3,0,0,0,0,9.8\n", 0, 2, "column 'gx': '0x1p3' is not a number");
     EXPECT_ERROR("quoted names", "\"t\",\"gx\",\"gy\",\"gz\",\"ax\",\"ay\",\"az\"\n", 1, 1, "required column 't' is missing");
+    EXPECT_ERROR("nan with payload", HDR "0,nan(1),0,0,0,0,9.8\n", 0, 2, "column 'gx': 'nan(1)' is not a number");
+    EXPECT_ERROR("truth norm 1.005", "t,gx,gy,gz,ax,ay,az,qw,qx,qy,qz\n0,0,0,0,0,0,9.8,1.005,0,0,0\n", 0, 2,
+                 "has norm 1.005, not 1");
     EXPECT_ERROR("two numbers", HDR "0,0,0,0,0,1 2,9.8\n", 0, 2, "column 'ay': '1 2' is not a number");
     EXPECT_ERROR("t repeats", HDR "0,0,0,0,0,0,9.8\n0,0,0,0,0,0,9.8\n", 0, 3, "is not after the previous row's t");
     EXPECT_ERROR("t goes back", HDR "1,0,0,0,0,0,9.8\n2,0,0,0,0,0,9.8\n1.5,0,0,0,0,0,9.8\n", 0, 4,

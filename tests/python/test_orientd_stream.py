@@ -508,3 +508,57 @@ def test_reader_goes_away(trace_long):
             p.kill()
     err = p.stderr.read().decode()
     assert "stopping" in err and path in err, err
+
+
+def test_mounting_and_calibration_flags(trace3):
+    """--mount and --*-offset/--*-matrix reach the samples: SAMPLE frames are M (raw - offset), then rotated into
+    the body frame, and the estimate's inclination follows the mounting."""
+    def run(*extra):
+        p = subprocess.run([str(ORIENTD), "--imu", "sim", "--trace", str(trace3), "--port", "-", "--fast",
+                            "--samples", *extra], capture_output=True, timeout=60)
+        assert p.returncode == 0, p.stderr.decode()
+        _, msgs = decode(p.stdout)
+        s = by_type(msgs, P.Sample)
+        o = by_type(msgs, P.Orientation)
+        return np.array([x.gyr for x in s]), np.array([x.acc for x in s]), np.array([x.q for x in o])
+
+    g0, a0, q0 = run()
+    g1, a1, q1 = run("--mount", "-y+x+z")  # body x = -sensor y, body y = +sensor x, body z = sensor z
+    assert np.allclose(g1, np.stack([-g0[:, 1], g0[:, 0], g0[:, 2]], axis=1), atol=1e-6)
+    assert np.allclose(a1, np.stack([-a0[:, 1], a0[:, 0], a0[:, 2]], axis=1), atol=1e-5)
+    up = np.array([0.0, 0.0, 1.0])
+    u0 = R.quat_rotate(R.quat_conj(q0), up)
+    u1 = R.quat_rotate(R.quat_conj(q1), up)
+    assert np.allclose(u1, np.stack([-u0[:, 1], u0[:, 0], u0[:, 2]], axis=1), atol=2e-3)
+    g2, a2, _ = run("--gyro-offset", "0.01,-0.02,0.03", "--acc-matrix", "2,0,0,0,1,0,0,0,1",
+                    "--mount", "0.70710678,0,0,0.70710678")  # the same 90 deg about z, as a quaternion
+    assert np.allclose(g2, np.stack([-(g0[:, 1] + 0.02), g0[:, 0] - 0.01, g0[:, 2] - 0.03], axis=1), atol=1e-5)
+    assert np.allclose(a2, np.stack([-a0[:, 1], 2 * a0[:, 0], a0[:, 2]], axis=1), atol=1e-4)
+
+
+def test_calibrate_gyro_command_on_stdin(tmp):
+    """Commands also come on stdin with --port -: CALIBRATE_GYRO at rest measures the bias, replies with it when
+    the window ends, and the gyro offset then removes it from every sample."""
+    bias = (0.01, -0.02, 0.005)
+    path = tmp / "static.csv"
+    try:
+        from imusim.cli import main as imusim_main
+    except ImportError:
+        pytest.skip("imusim not importable: no noisy static trace")
+    assert imusim_main(["generate", "static", "--preset", "mpu9250", "--rate", "200", "--duration", "3", "--seed",
+                        "5", "--gyro-bias", "%g,%g,%g" % bias, "-o", str(path)]) in (0, None)
+    enc = P.Encoder(seq=77)
+    cmd = enc.command(P.CMD_CALIBRATE_GYRO, struct.pack("<f", 1.0)) + enc.command(P.CMD_SET_MODE, b"\x02")
+    p = subprocess.run([str(ORIENTD), "--imu", "sim", "--trace", str(path), "--port", "-", "--fast", "--samples"],
+                       input=cmd, capture_output=True, timeout=60)
+    assert p.returncode == 0, p.stderr.decode()
+    _, msgs = decode(p.stdout)
+    replies = {r.cmd_seq: r for r in by_type(msgs, P.Reply)}
+    assert replies[78].status == 4  # BUSY: the calibration was running when it arrived
+    r = replies[77]
+    assert r.ok and r.cmd == P.CMD_CALIBRATE_GYRO
+    got = struct.unpack("<3f", r.results)
+    assert np.allclose(got, bias, atol=1.5e-3), got
+    after = [s for s in by_type(msgs, P.Sample) if s.seq > r.seq]
+    assert len(after) > 200
+    assert np.allclose(np.mean([s.gyr for s in after], axis=0), 0.0, atol=1.5e-3)
