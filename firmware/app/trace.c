@@ -175,10 +175,9 @@ static int parse_header(orient_trace *tr, char *line)
         if (c >= ORIENT_TRACE_MAX_COLUMNS)
             return fail(tr, "header has more than %d columns", ORIENT_TRACE_MAX_COLUMNS);
         name = trim(p);
-        if (*name == '\0') return fail(tr, "header column %d has no name", c + 1);
         for (i = 0; i < F_COUNT; i++)
             if (strcmp(name, field_names[i]) == 0) f = i;
-        if (f >= 0) {
+        if (f >= 0) { /* an empty or unknown name is an ignored column (as orient.trace) */
             if (seen[f] >= 0) return fail(tr, "header names column '%s' twice", field_names[f]);
             seen[f] = c;
         }
@@ -238,7 +237,7 @@ static int start(orient_trace *tr)
             if (parse_meta(tr, line + 1) < 0) return -1;
             continue;
         }
-        if (is_blank(line)) return fail(tr, "blank line before the header row");
+        if (is_blank(line)) continue; /* as orient.trace: blank lines before the header are skipped */
         return parse_header(tr, line);
     }
 }

@@ -9,11 +9,13 @@
  * Decisions the conventions leave open (documented here, tested in tests/c/test_trace.c):
  *  - A file with a header row and no samples is valid: zero samples. A file with no header row (empty, or only
  *    '#' lines) is an error.
- *  - '#' lines are metadata only before the header; "# rate_hz: X" must hold a positive number (text after the
- *    number is a comment), "# frame: F" must be ENU. Other keys are kept by nobody and ignored.
+ *  - '#' lines are metadata only before the header (blank lines there are skipped); "# rate_hz: X" must hold a
+ *    positive number (text after the number is a comment), "# frame: F" must be ENU (data in another frame would
+ *    be read silently wrong). Other keys are ignored.
  *  - A UTF-8 byte-order mark at the start and CRLF line ends are accepted; header names may be surrounded by
- *    blanks (not quoted: a quoted name is an unknown column). Duplicate or empty column names, more than
+ *    blanks (not quoted: a quoted name is an unknown column; an empty name too). A known name twice, more than
  *    ORIENT_TRACE_MAX_COLUMNS columns, and a partial optional group (mx without my, say) are errors.
+ *  These choices match host/src/orient/trace.py (the Python reader), except where noted in tests/c/test_trace.c.
  *  - A sensor group (gx,gy,gz), (ax,ay,az), (mx,my,mz), (qw..qz) is all present or all empty at a row; a partial
  *    group is an error. t must be present and finite at every row and strictly increase.
  *  - Values: decimal numbers (strtod syntax in the C locale, but no hex floats), blanks around a field allowed;

@@ -157,20 +157,23 @@ static void test_header_only_and_blank_tail(void)
     CHECK(read_all(hdr_only_nonl, sizeof hdr_only_nonl - 1, &n, msg, sizeof msg) == 0 && n == 0);
     CHECK(read_all(blank_tail, sizeof blank_tail - 1, &n, msg, sizeof msg) == 0 && n == 1);
     CHECK(read_all(jitter, sizeof jitter - 1, &n, msg, sizeof msg) == 0 && n == 3);
+    {
+        /* Blank lines before the header are skipped; an empty header name is an ignored column. */
+        static const char blank_hdr[] = "# a: b\n\n \nt,gx,gy,gz,,ax,ay,az,\n0,0,0,0,x,0,0,9.8,\n";
+        CHECK_MSG(read_all(blank_hdr, sizeof blank_hdr - 1, &n, msg, sizeof msg) == 0 && n == 1, "%s", msg);
+    }
 }
 
 static void test_malformed(void)
 {
     EXPECT_ERROR("empty file", "", 1, 1, "no header row");
     EXPECT_ERROR("metadata only", "# source: x\n# rate_hz: 10\n", 1, 3, "no header row");
-    EXPECT_ERROR("blank before header", "# a: b\n\n" HDR, 1, 2, "blank line before the header");
     EXPECT_ERROR("missing gz", "t,gx,gy,ax,ay,az\n0,0,0,0,0,9.8\n", 1, 1, "required column 'gz' is missing");
     EXPECT_ERROR("missing t", "gx,gy,gz,ax,ay,az\n", 1, 1, "required column 't' is missing");
     EXPECT_ERROR("header is data", "0,0,0,0,0,0,9.8\n", 1, 1, "required column 't' is missing");
     EXPECT_ERROR("partial mag", "t,gx,gy,gz,ax,ay,az,mx,mz\n", 1, 1, "column 'my' is missing");
     EXPECT_ERROR("partial truth", "# x\nt,gx,gy,gz,ax,ay,az,qw,qx,qy\n", 1, 2, "column 'qz' is missing");
     EXPECT_ERROR("duplicate", "t,gx,gy,gz,ax,ay,az,gx\n", 1, 1, "names column 'gx' twice");
-    EXPECT_ERROR("empty name", "t,gx,gy,gz,,ax,ay,az\n", 1, 1, "column 5 has no name");
     EXPECT_ERROR("bad rate", "# rate_hz: fast\n" HDR, 1, 1, "rate_hz: 'fast' is not a positive number");
     EXPECT_ERROR("negative rate", "# rate_hz: -5\n" HDR, 1, 1, "not a positive number");
     EXPECT_ERROR("rate with glued text", "# rate_hz: 100Hz\n" HDR, 1, 1, "not a positive number");
