@@ -245,6 +245,10 @@ def run(args, orientd, py, work, procs):
                    "max_ms": float(rel_ms.max()), "mean_ms": float(rel_ms.mean()),
                    "over_10ms": int(np.sum(rel_ms > 10)), "over_100ms": int(np.sum(rel_ms > 100)),
                    "reference": "latency above the fastest frame of the run (offset = min(host_time - t))"}
+        # Per minute of the run (p99, max): a tail that sits in a few minutes is other load on the machine.
+        minute = ((t - t[0]) // 60).astype(int)
+        latency["by_minute_p99_max_ms"] = [[int(k), float(np.percentile(rel_ms[minute == k], 99)),
+                                            float(rel_ms[minute == k].max())] for k in np.unique(minute)]
         seq_steps = np.diff(seq) % 65536
     else:
         grid_holes, sent_window, latency, seq_steps = None, None, None, np.zeros(0)
@@ -301,6 +305,9 @@ def print_table(r):
         print(f"  latency above the fastest frame, ms: min 0  median {lat['median_ms']:.3f}  p99 {lat['p99_ms']:.3f}  "
               f"p99.9 {lat['p999_ms']:.3f}  max {lat['max_ms']:.3f}  (>10 ms: {lat['over_10ms']}, "
               f">100 ms: {lat['over_100ms']})")
+    if lat and len(lat["by_minute_p99_max_ms"]) > 1:
+        print("  per minute, p99/max ms: " + "  ".join(f"{k}: {p:.1f}/{m:.1f}" for k, p, m in
+                                                       lat["by_minute_p99_max_ms"]))
     print(f"  time.time() - time.monotonic() moved by {r['clock_epoch_minus_monotonic_change_us']:.1f} µs "
           f"during the run")
     print(f"  {'process':<12} {'RSS start':>10} {'max':>10} {'end':>10} {'slope 2nd half':>16} {'CPU':>8}")

@@ -45,7 +45,7 @@ m4f() {
   need $cc "apt-get install gcc-arm-none-eabi libnewlib-arm-none-eabi"
   mkdir -p "$dir"
   local arch=(-mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard)
-  local cflags=("${arch[@]}" -O2 -std=c99 -ffunction-sections -fdata-sections -ffreestanding
+  local cflags=("${arch[@]}" -O2 -std=c99 -ffunction-sections -fdata-sections
                 -Wall -Wextra -Wconversion -Wdouble-promotion -Wshadow -Wstrict-prototypes -Wmissing-prototypes
                 -Wcast-qual -Wundef -Werror -Ifirmware/core/include -Ifirmware/protocol)
   local srcs=(firmware/core/src/*.c)
@@ -66,6 +66,10 @@ m4f() {
   arm-none-eabi-size -t "${objs[@]}" | tail -1 | awk '{printf "     text %s  data %s  bss %s bytes\n", $1, $2, $3}'
   echo "   image $dir/m4f.elf (estimator 9D + startup + libm):"
   arm-none-eabi-size "$dir/m4f.elf" | tail -1 | awk '{printf "     flash (text+data) %d bytes, RAM (data+bss, incl. 4 KiB stack) %d bytes\n", $1+$2, $2+$3}'
+  # Same image with -fno-math-errno: sqrtf/sinf then need no errno, so newlib's 1 KiB reentrancy struct drops out.
+  $cc "${cflags[@]}" -fno-math-errno -nostartfiles --specs=nosys.specs -Wl,--gc-sections -Wl,-T,bench/m4f.ld \
+      bench/m4f_startup.c bench/m4f_main.c "${srcs[@]}" "${proto[@]}" -lm -o "$dir/m4f_noerrno.elf"
+  arm-none-eabi-size "$dir/m4f_noerrno.elf" | tail -1 | awk '{printf "     with -fno-math-errno: flash %d bytes, RAM %d bytes\n", $1+$2, $2+$3}'
   # The FPv4-SP unit has no double precision: every double operation left in the core is a library call.
   local dbl
   dbl=$(arm-none-eabi-objdump -d "$dir/m4f.elf" | awk '/^[0-9a-f]+ <.*>:$/ {fn = $2}

@@ -14,5 +14,8 @@ cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=Debug -DORIENT_SANITIZE=ON 
 cmake --build build-asan -j "$(nproc)"
 ctest --test-dir build-asan --output-on-failure -j "$(nproc)"
 
+echo "== Fuzzing: trace reader, frame decoder, command parser (bounded run) =="
+bash tests/fuzz/run.sh "${ORIENT_FUZZ_SECONDS:-15}"
+
 echo "== Python tests =="
 ORIENT_BUILD_DIR="$root/build" .venv/bin/python -m pytest -c tests/pytest.ini tests/python "$@"
