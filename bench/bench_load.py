@@ -17,13 +17,15 @@ START command frame to the pty slave (writing does not consume what the logger r
 orientd ends when the trace ends (final STATUS and a "trace ... ended" TEXT frame, then it closes the pty after
 the reader drained it); ``orient log`` then ends on "the port went away" and renames its file.
 
-Clocks, measured rather than assumed: on hardware orientd stamps frames with CLOCK_MONOTONIC, but with
-``--imu sim`` the stamp is the simulated sample time (the trace's t), paced against CLOCK_MONOTONIC from an
-instant the host cannot see; and ``orient log`` writes ``host_time`` from time.time() (the epoch), not
-time.monotonic(). So the absolute one-way latency is not observable here: the figures are latency above the
-fastest frame of the run (offset = min(host_time - t)), which contains all queueing, pacing lateness and
-scheduling delay but not the constant minimum transit (a pty write+read, tens of µs). The benchmark also
-measures how far time.time() moved against time.monotonic() during the run (NTP slew would bend the figures).
+Clocks, measured rather than assumed: with ``--imu sim`` orientd stamps each frame with the simulated sample time
+(the trace's t), paced against CLOCK_MONOTONIC; at start it says the mapping in a TEXT frame ("timestamps: trace
+time; CLOCK_MONOTONIC_us = timestamp_us + OFFSET", which ``orient log`` prints as "device: ..."). ``orient log``
+writes ``host_time`` from time.time() (the epoch), not time.monotonic(), so the benchmark takes time.time() -
+time.monotonic() at START (and again at the end, to show it did not move: NTP slew would bend the figures) and
+reports the absolute latency: CLOCK_MONOTONIC receive time minus CLOCK_MONOTONIC sample time (time.monotonic() is
+CLOCK_MONOTONIC on Linux). Where orientd does not print the mapping, the figures fall back to latency above the
+fastest frame of the run (offset = min(host_time - t)), and the table says which it shows. Either way the host's
+receive time is when ``orient log`` got the bytes from read(), for every frame completed by that read.
 
 Usage: .venv/bin/python bench/bench_load.py [--duration 600] [--rate 1000] [--content all] [--mode 9d]
            [--samples] [--sample-every 2] [--json FILE] [--keep DIR] [--orientd PATH]
@@ -232,7 +234,11 @@ def run(args, orientd, py, work, procs):
     m = re.search(r"\((\d+) frames, dropped (\d+), CRC errors (\d+), other bad frames (\d+), garbage (\d+) B\)",
                   summary_line)
     frames_ok, seq_dropped, crc, other, garbage = (int(x) for x in m.groups()) if m else (None,) * 5
-    ended_seen = "device: trace" in l_text and "ended after" in l_text
+    ended_seen = re.search(r"^device: trace .* ended", l_text, re.M) is not None
+    # orientd (where it has it) says how its trace-time stamps map to CLOCK_MONOTONIC, in a TEXT frame.
+    mo = re.search(r"CLOCK_MONOTONIC_us = timestamp_us \+ (-?\d+)", l_text + d_text)
+    mono_offset_us = int(mo.group(1)) if mo else None
+    epoch_minus_mono = clock_pair0[0] - clock_pair0[1]
     dt = 1.0 / args.rate
     if len(t) >= 2:
         steps = np.rint(np.diff(t) / dt).astype(np.int64)
@@ -245,6 +251,17 @@ def run(args, orientd, py, work, procs):
                    "max_ms": float(rel_ms.max()), "mean_ms": float(rel_ms.mean()),
                    "over_10ms": int(np.sum(rel_ms > 10)), "over_100ms": int(np.sum(rel_ms > 100)),
                    "reference": "latency above the fastest frame of the run (offset = min(host_time - t))"}
+        if mono_offset_us is not None:
+            # Absolute: host receive time on CLOCK_MONOTONIC (host_time is the epoch: less the epoch-monotonic
+            # offset measured at START) minus the frame's time on CLOCK_MONOTONIC (timestamp + orientd's offset).
+            abs_ms = ((host - epoch_minus_mono) - (t + mono_offset_us * 1e-6)) * 1e3
+            qa = np.percentile(abs_ms, [50, 99, 99.9])
+            latency.update({"reference": "absolute: CLOCK_MONOTONIC receive minus CLOCK_MONOTONIC sample time",
+                            "min_ms": float(abs_ms.min()), "median_ms": float(qa[0]), "p99_ms": float(qa[1]),
+                            "p999_ms": float(qa[2]), "max_ms": float(abs_ms.max()), "mean_ms": float(abs_ms.mean()),
+                            "over_10ms": int(np.sum(abs_ms > 10)), "over_100ms": int(np.sum(abs_ms > 100)),
+                            "above_fastest_median_ms": float(q[0]), "above_fastest_max_ms": float(rel_ms.max())})
+            rel_ms = abs_ms
         # Per minute of the run (p99, max): a tail that sits in a few minutes is other load on the machine.
         minute = ((t - t[0]) // 60).astype(int)
         latency["by_minute_p99_max_ms"] = [[int(k), float(np.percentile(rel_ms[minute == k], 99)),
@@ -292,7 +309,8 @@ def print_table(r):
     c, fr, lat = r["config"], r["frames"], r["latency"]
     print(f"orientd --imu sim --realtime -> pty -> orient log (pyserial): {c['rate_hz']:g} Hz, content "
           f"{c['content']}, mode {c['mode']}{', samples' if c['samples'] else ''}; "
-          f"{r['stream_device_s'] or 0:.1f} s streamed; {r['machine']['cpus']} CPUs shared, load average {r['machine']['loadavg'][0]:.2f}")
+          f"{r['stream_device_s'] or 0:.1f} s streamed; {r['machine']['cpus']} CPUs shared, load average at the end "
+          f"{r['machine']['loadavg'][0]:.2f}")
     print(f"  exit codes: orientd {r['exit']['orientd']}, orient log {r['exit']['orient_log']}; "
           f"end-of-trace TEXT received: {'yes' if fr['end_of_trace_text_received'] else 'NO'}")
     print(f"  {'frames sent (timestamp grid, first..last logged)':<52} {fr['sent_in_window']}")
@@ -302,7 +320,9 @@ def print_table(r):
     print(f"  {'CRC errors / other bad frames / garbage bytes':<52} {fr['crc_errors']} / {fr['other_bad_frames']} "
           f"/ {fr['garbage_bytes']}")
     if lat:
-        print(f"  latency above the fastest frame, ms: min 0  median {lat['median_ms']:.3f}  p99 {lat['p99_ms']:.3f}  "
+        what = ("latency (CLOCK_MONOTONIC receive - sample time)" if lat["reference"].startswith("absolute")
+                else "latency above the fastest frame")
+        print(f"  {what}, ms: min {lat['min_ms']:.3f}  median {lat['median_ms']:.3f}  p99 {lat['p99_ms']:.3f}  "
               f"p99.9 {lat['p999_ms']:.3f}  max {lat['max_ms']:.3f}  (>10 ms: {lat['over_10ms']}, "
               f">100 ms: {lat['over_100ms']})")
     if lat and len(lat["by_minute_p99_max_ms"]) > 1:

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Set up and run every Orient test: the C tests (CTest) in a normal build and in an
-# AddressSanitizer + UndefinedBehaviorSanitizer build, then the Python tests (pytest).
+# AddressSanitizer + UndefinedBehaviorSanitizer build, a bounded fuzzing run, the ARM cross-builds with their
+# C tests under qemu-user, then the Python tests (pytest). Extra arguments go to pytest.
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 cd "$root"
@@ -16,6 +17,19 @@ ctest --test-dir build-asan --output-on-failure -j "$(nproc)"
 
 echo "== Fuzzing: trace reader, frame decoder, command parser (bounded run) =="
 bash tests/fuzz/run.sh "${ORIENT_FUZZ_SECONDS:-15}"
+
+echo "== Cross-builds: aarch64 and armhf (C tests under qemu-user), Cortex-M4F size =="
+cross=(gcc-aarch64-linux-gnu gcc-arm-linux-gnueabihf gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-user file)
+missing=()
+for p in "${cross[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  SUDO=""; [ "$(id -u)" -eq 0 ] || SUDO=sudo
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "${missing[@]}" >/dev/null
+fi
+bash scripts/cross.sh
 
 echo "== Python tests =="
 ORIENT_BUILD_DIR="$root/build" .venv/bin/python -m pytest -c tests/pytest.ini tests/python "$@"

@@ -34,7 +34,13 @@ const char *orientd_usage(void)
            "       orientd --demo                                       (the rotation core at work)\n"
            "sensor:   --bus /dev/i2c-1  --addr 0x68  --smbus (force SMBus transfers)  --no-fifo\n"
            "          --gpio-chip gpiochip0 --gpio-line 17 [--gpio-edge rising|falling]  (else a timer)\n"
-           "          --rate HZ (sensor rate)  --sim-part NAME --trace FILE [--realtime|--fast]  (for --imu sim)\n"
+           "          --rate HZ (sensor rate)  --lpf HZ (sensor low-pass; default: the part's for the rate)\n"
+           "simulated: --imu sim --trace FILE [--sim-part NAME] [--realtime|--fast]\n"
+           "          --sim-fault KIND@T[:N] (repeatable; KIND nack|short-read|drdy-high|drdy-low|overflow|reset|clear,\n"
+           "          T in trace time, N transfers for nack/short-read, 0 = until clear)\n"
+           "          The trace is held at its first row while the driver starts the simulated part (simulated\n"
+           "          time), so the first sample streamed is the trace's first row, stamped with its t; with\n"
+           "          --realtime a TEXT line gives CLOCK_MONOTONIC_us = timestamp_us + OFFSET.\n"
            "output:   --port /dev/ttyS0|pty|-  --baud 921600  --pty-link PATH  --format binary|text\n"
            "          --out-rate HZ  --content euler,bias,std|all|none  --samples  --status-period MS  --stopped\n"
            "estimate: --mode gyro|6d|9d  --mount +x+y+z|qw,qx,qy,qz\n"
@@ -46,7 +52,7 @@ const char *orientd_usage(void)
 }
 
 typedef enum { K_STR, K_INT, K_ADDR, K_DOUBLE, K_ULONG, K_LONG, K_BOOL, K_MODE, K_FORMAT, K_CONTENT, K_EDGE,
-               K_VEC3, K_MAT9, K_FAST, K_REALTIME } kind;
+               K_VEC3, K_MAT9, K_FAST, K_REALTIME, K_FAULT } kind;
 
 typedef struct {
     const char *name;
@@ -68,6 +74,7 @@ static const key keys[] = {
     {"gpio-edge", K_EDGE, F(gpio_falling)},
     {"rate", K_DOUBLE, F(rate)},
     {"out-rate", K_DOUBLE, F(out_rate)},
+    {"lpf", K_DOUBLE, F(lpf)},
     {"port", K_STR, F(port)},
     {"baud", K_ULONG, F(baud)},
     {"pty-link", K_STR, F(pty_link)},
@@ -85,6 +92,7 @@ static const key keys[] = {
     {"acc-matrix", K_MAT9, F(acc_matrix)},
     {"mag-matrix", K_MAT9, F(mag_matrix)},
     {"trace", K_STR, F(trace)},
+    {"sim-fault", K_FAULT, F(faults)},
     {"fast", K_FAST, F(fast)},
     {"realtime", K_REALTIME, F(fast)},
     {"duration", K_DOUBLE, F(duration)},
@@ -251,6 +259,47 @@ static int apply(orientd_options *o, const key *k, const char *v, const char *wh
             }
         }
         o->content = c;
+        return 0;
+    }
+    case K_FAULT: {
+        static const char *const names[] = {"", "nack", "short-read", "drdy-high", "drdy-low", "overflow", "reset",
+                                            "clear"};
+        const char *at = strchr(v, '@');
+        orientd_fault fl = {ORIENTD_FAULT_NACK, 0.0, 0};
+        size_t nlen = at ? (size_t)(at - v) : 0;
+        int fk = 0;
+        for (int i = 1; i < (int)(sizeof names / sizeof names[0]); i++) {
+            if (at && strlen(names[i]) == nlen && strncmp(v, names[i], nlen) == 0) fk = i;
+        }
+        if (!fk) {
+            snprintf(err, errlen, "%s: '%s' is not KIND@T[:N] with KIND nack, short-read, drdy-high, drdy-low, "
+                     "overflow, reset or clear", where, v);
+            return -1;
+        }
+        fl.kind = (orientd_fault_kind)fk;
+        errno = 0;
+        fl.t = strtod(at + 1, &end);
+        if (end == at + 1 || errno == ERANGE || !isfinite(fl.t) || (*end && *end != ':')) {
+            snprintf(err, errlen, "%s: '%s': the time after @ is not a number of seconds", where, v);
+            return -1;
+        }
+        if (*end == ':') {
+            const char *a = end + 1;
+            unsigned long x;
+            errno = 0;
+            x = strtoul(a, &end, 10);
+            if (end == a || *end || errno == ERANGE || a[0] == '-' || x > 1000000ul ||
+                (fl.kind != ORIENTD_FAULT_NACK && fl.kind != ORIENTD_FAULT_SHORT_READ)) {
+                snprintf(err, errlen, "%s: '%s': only nack and short-read take :N (0..1000000)", where, v);
+                return -1;
+            }
+            fl.arg = (unsigned)x;
+        }
+        if (o->nfaults >= ORIENTD_MAX_FAULTS) {
+            snprintf(err, errlen, "%s: at most %d faults", where, ORIENTD_MAX_FAULTS);
+            return -1;
+        }
+        o->faults[o->nfaults++] = fl;
         return 0;
     }
     case K_VEC3:

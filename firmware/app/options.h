@@ -16,6 +16,24 @@ typedef struct {
     float v[9];
 } orientd_floats;
 
+/* One fault injected into the simulated IMU (--sim-fault KIND@T[:ARG], T in trace time, s). */
+#define ORIENTD_MAX_FAULTS 8
+typedef enum {
+    ORIENTD_FAULT_NACK = 1,  /* ARG transfers refused (0: until cleared) */
+    ORIENTD_FAULT_SHORT_READ, /* ARG reads cut short (0: until cleared) */
+    ORIENTD_FAULT_DRDY_HIGH,  /* data-ready line stuck high until cleared */
+    ORIENTD_FAULT_DRDY_LOW,   /* data-ready line stuck low until cleared */
+    ORIENTD_FAULT_OVERFLOW,   /* the FIFO overflows now */
+    ORIENTD_FAULT_RESET,      /* the IMU resets itself to power-on defaults now */
+    ORIENTD_FAULT_CLEAR       /* every fault cleared */
+} orientd_fault_kind;
+
+typedef struct {
+    orientd_fault_kind kind;
+    double t;
+    unsigned arg;
+} orientd_fault;
+
 typedef struct {
     char imu[32];          /* part name or "sim" */
     char sim_part[32];     /* simulated board for --imu sim (simimu names) */
@@ -28,6 +46,7 @@ typedef struct {
     bool gpio_falling;
     double rate;           /* sensor output data rate, Hz (0: default) */
     double out_rate;       /* orientation output rate, Hz (0: the sensor rate) */
+    double lpf;            /* sensor low-pass bandwidth, Hz (0: the part's default for the rate) */
     char port[ORIENTD_PATH_MAX];
     unsigned long baud;
     char pty_link[ORIENTD_PATH_MAX];
@@ -39,6 +58,8 @@ typedef struct {
     char mount[64];        /* name or qw,qx,qy,qz; empty = identity */
     orientd_floats gyro_offset, acc_offset, mag_offset, gyro_matrix, acc_matrix, mag_matrix;
     char trace[ORIENTD_PATH_MAX];
+    orientd_fault faults[ORIENTD_MAX_FAULTS]; /* --sim-fault, in the order given (times need not be sorted) */
+    int nfaults;
     bool fast;             /* --fast (default --realtime) */
     double duration;       /* s of sample time, 0: unlimited */
     long count;            /* orientation outputs, 0: unlimited */

@@ -7,8 +7,10 @@
  *
  * Streaming: samples come from a real IMU on /dev/i2c-N through the drivers (firmware/drivers), timestamped at
  * the data-ready edge (libgpiod kernel timestamp; a timer at the sample rate without a GPIO line), or from a
- * register-level simulated IMU (sim/devices, --imu sim --trace FILE) through the SAME drivers, timestamped by the
- * simulated clock. Each sample is calibrated and mounted (calib.h), fed to the estimator (orient/ahrs.h), and every
+ * register-level simulated IMU (sim/devices, --imu sim --trace FILE) through the SAME drivers, timestamped in trace
+ * time: the trace is held at its first row while the driver starts the part, so row k is the k-th sample and the
+ * estimator sees what --replay sees (docs/PROTOCOL.md, "What orientd sends"). --sim-fault injects the simulator's
+ * faults at trace times. Each sample is calibrated and mounted (calib.h), fed to the estimator (orient/ahrs.h), and every
  * Nth one (N = sensor rate / output rate) becomes an ORIENTATION frame (+ SAMPLE frame if asked). Commands are read
  * from the same port without blocking and answered (firmware/protocol/command.c); STATUS goes out periodically.
  * One thread, one poll() loop. SIGINT/SIGTERM end it cleanly: queued frames are flushed (bounded), the GPIO line
@@ -66,8 +68,16 @@ typedef struct {
     orient_sim_row *rows;
     size_t nrows;
     orient_sim_table table;
-    double t_offset; /* timeline = simulated time + t_offset (the trace's first t, so that frame times are trace times) */
+    /* The simulated part starts (reset waits, configuration) in simulated time while the source holds the trace's
+     * first row; then row k is served at simulated time src_shift + rows[k].t, so the first sample the driver
+     * delivers is row 0, and the timeline (simulated time + t_offset) gives it the trace's own t. */
+    bool src_hold;      /* start-up: serve row 0 */
+    double src_shift;   /* simulated time of row 0 */
+    double tl0;         /* timeline time of row 0: the trace's first t (0 where that is negative) */
+    double t_offset;    /* timeline = simulated time + t_offset = tl0 - src_shift */
     double t_end;       /* timeline time of the trace's last row */
+    int next_fault;     /* --sim-fault: index into fault_order of the next one due */
+    int fault_order[ORIENTD_MAX_FAULTS];
     orient_quat *truth; /* per row, where the trace has truth (w = NAN where not) */
     bool have_truth;
     orient_i2c i2c;
@@ -103,6 +113,9 @@ typedef struct {
     bool gyro_init_pending; /* --mode gyro in the simulation: start from the truth at the next sample */
     bool done;
     bool trace_ended; /* simulation: no more trace data */
+    uint64_t last_reset_log_us;
+    char mag_fail[160]; /* why the magnetometer was left out at open ("" when none failed) */
+    uint64_t last_reopen_us;
     int exit_code;
 } orientd;
 
@@ -180,7 +193,10 @@ static void build_status(const orientd *d, orient_msg_status *s)
     s->sample_rate_hz = d->measured_rate;
     s->output_rate_hz = d->cmd.cfg.rate_hz;
     s->samples = (uint32_t)d->samples;
-    s->dropped_samples = d->dropped_samples + (st ? st->dropped : 0);
+    /* Samples lost = the holes in the sample timeline (process_sample). Every loss shows there: a FIFO overflow or a
+     * discarded record leaves the surviving samples stamped back from the newest edge, a missed read leaves the next
+     * edge late. (Adding the driver's discarded-record count or the overflow events too counted them twice.) */
+    s->dropped_samples = d->dropped_samples;
     s->missed_interrupts = d->missed_irq + (uint32_t)d->drdy.missed;
     s->tx_dropped_frames = (uint32_t)d->port.tx_dropped_frames;
     s->cmd_crc_errors = d->cmd.crc_errors;
@@ -315,7 +331,7 @@ static bool truth_at(const orientd *d, double t, orient_quat *q)
 {
     size_t lo = 0, hi = d->nrows;
     if (!d->have_truth) return false;
-    t -= d->t_offset;
+    t -= d->tl0;
     while (hi - lo > 1) {
         size_t mid = (lo + hi) / 2;
         if (d->rows[mid].t <= t) lo = mid; else hi = mid;
@@ -419,9 +435,10 @@ static void process_sample(orientd *d, const orient_imu_sample *raw, double t)
     if (d->cmd.calibrating) {
         const float g[3] = {f(raw->gyr.x), f(raw->gyr.y), f(raw->gyr.z)};
         const float a[3] = {f(raw->acc.x), f(raw->acc.y), f(raw->acc.z)};
+        const float mg[3] = {f(raw->mag.x), f(raw->mag.y), f(raw->mag.z)};
         orient_msg_reply rep;
         uint32_t act;
-        if (orient_cmd_cal_sample(&d->cmd, t, g, a, &rep, &act)) {
+        if (orient_cmd_cal_sample_mag(&d->cmd, t, g, a, raw->has_mag ? mg : NULL, &rep, &act)) {
             send_reply(d, &rep);
             apply_actions(d, act);
         }
@@ -442,8 +459,28 @@ static void process_sample(orientd *d, const orient_imu_sample *raw, double t)
     if (d->opt.duration > 0 && t - d->first_t >= d->opt.duration) d->done = true;
 }
 
+/* The IMU was found closed (it reset itself and could not be configured again): open it anew, at most once a
+ * second, with the configuration it had. */
+static void reopen_imu(orientd *d)
+{
+    uint64_t now = orient_clock_us();
+    orient_imu_part part = d->imu.fixed.part;
+    uint8_t addr = d->imu.fixed.addr;
+    orient_imu_config cfg = d->imu.fixed.cfg;
+    int rc;
+    if (now - d->last_reopen_us < 1000000u) return;
+    d->last_reopen_us = now;
+    rc = orient_imu_open(&d->imu, part, &d->bus, addr, &cfg);
+    if (rc == ORIENT_OK)
+        send_text(d, "IMU opened again after it had failed");
+    else
+        logmsg("IMU open again failed: %s (%s); retrying every second", orient_strerror(rc),
+               orient_imu_error_detail(&d->imu));
+}
+
 /* Read everything the IMU has (up to MAX_BATCH * 8 samples) and timestamp it: the newest sample at t_last, earlier
- * ones one period apart (or by the sensor's own timestamps where it has them). */
+ * ones one period apart (or by the sensor's own timestamps where it has them). Samples returned together with an
+ * error are valid (imu.h) and are processed like the others. */
 static void read_imu(orientd *d, double t_last)
 {
     static orient_imu_sample buf[MAX_BATCH * 8];
@@ -453,32 +490,87 @@ static void read_imu(orientd *d, double t_last)
         int rc = orient_imu_read(&d->imu, buf + total, MAX_BATCH, &n);
         total += n;
         if (rc == ORIENT_EOVERFLOW) {
-            d->dropped_samples++; /* at least one; the driver counts the words it lost in its stats */
             send_text(d, "IMU FIFO overflow: samples lost");
+        } else if (rc == ORIENT_ESTATE && d->imu.state.open) {
+            /* A recovery, not a failure: the part had reset itself and the driver configured it again (stats
+             * .resets counts it). Its FIFO restarted empty, so the read is over; said at most once a second. */
+            uint64_t now = orient_clock_us();
+            if (now - d->last_reset_log_us >= 1000000u) {
+                d->last_reset_log_us = now;
+                send_text(d, "%s", orient_imu_error_detail(&d->imu));
+            }
+            break;
         } else if (rc != ORIENT_OK) {
             /* Counted by the bus/driver; said at most once a second so that a dead bus does not flood stderr. */
             uint64_t now = orient_clock_us();
             if (now - d->last_error_log_us >= 1000000u) {
                 d->last_error_log_us = now;
-                logmsg("IMU read failed: %s%s%s", orient_strerror(rc), (!d->sim && d->i2c.error[0]) ? ": " : "",
-                       (!d->sim && d->i2c.error[0]) ? d->i2c.error : "");
+                logmsg("IMU read failed: %s (%s)%s%s", orient_strerror(rc), orient_imu_error_detail(&d->imu),
+                       (!d->sim && d->i2c.error[0]) ? ": " : "", (!d->sim && d->i2c.error[0]) ? d->i2c.error : "");
             }
+            if (rc == ORIENT_ESTATE) reopen_imu(d); /* not open: it failed to come back after a reset */
             break;
         }
         if (n < MAX_BATCH) break; /* drained */
     }
+    /* More samples than periods since the last one (the part's clock runs fast, or its FIFO was filled faster than
+     * real time): spread them evenly up to the newest edge instead of piling them up at the last sample's time. */
+    const double t_prev = d->last_t;
+    const bool spread = total > 0 && d->have_t && !buf[total - 1].has_time && t_last > t_prev &&
+                        t_last - (double)(total - 1) * d->period <= t_prev;
     for (size_t k = 0; k < total && !d->done; k++) {
         double t;
-        if (buf[total - 1].has_time && buf[k].has_time)
+        if (buf[total - 1].has_time && buf[k].has_time) {
             t = t_last - (double)(buf[total - 1].time_us - buf[k].time_us) * 1e-6;
-        else
+            /* The part's own clock says this sample is not newer than one already processed: a repeated record
+             * (the simulator's FIFO-overflow fault fills the FIFO with copies of the latest sample). */
+            if (d->have_t && t <= d->last_t) continue;
+        } else {
             t = t_last - (double)(total - 1 - k) * d->period;
+        }
+        if (spread) t = t_prev + (t_last - t_prev) * (double)(k + 1) / (double)total;
         if (d->sim && t > d->t_end + 1e-9) {
             /* Past the trace's last row the simulated part only repeats it: the data has ended. */
             d->trace_ended = true;
             break;
         }
         process_sample(d, &buf[k], t);
+    }
+}
+
+/* --------------------------------------------------------------------------------------------- faults */
+/* --sim-fault entries in time order (insertion sort: at most ORIENTD_MAX_FAULTS, stable for equal times). */
+static void sort_faults(orientd *d)
+{
+    for (int i = 0; i < d->opt.nfaults; i++) {
+        int j = i;
+        while (j > 0 && d->opt.faults[d->fault_order[j - 1]].t > d->opt.faults[i].t) {
+            d->fault_order[j] = d->fault_order[j - 1];
+            j--;
+        }
+        d->fault_order[j] = i;
+    }
+    d->next_fault = 0;
+}
+
+/* Inject the faults due up to simulated time ts (each at its own time on the timeline). */
+static void inject_faults(orientd *d, double ts)
+{
+    while (d->next_fault < d->opt.nfaults) {
+        const orientd_fault *fl = &d->opt.faults[d->fault_order[d->next_fault]];
+        double at = fl->t - d->t_offset;
+        if (at > ts || (d->src_hold && fl->t >= d->tl0)) break;
+        simimu_advance(d->simdev, at);
+        switch (fl->kind) {
+        case ORIENTD_FAULT_NACK: (void)simimu_inject(d->simdev, SIMIMU_FAULT_NACK, fl->arg); break;
+        case ORIENTD_FAULT_SHORT_READ: (void)simimu_inject(d->simdev, SIMIMU_FAULT_SHORT_READ, fl->arg); break;
+        case ORIENTD_FAULT_DRDY_HIGH: (void)simimu_inject(d->simdev, SIMIMU_FAULT_DRDY_STUCK_HIGH, 0); break;
+        case ORIENTD_FAULT_DRDY_LOW: (void)simimu_inject(d->simdev, SIMIMU_FAULT_DRDY_STUCK_LOW, 0); break;
+        case ORIENTD_FAULT_OVERFLOW: (void)simimu_inject(d->simdev, SIMIMU_FAULT_FIFO_OVERFLOW, 0); break;
+        case ORIENTD_FAULT_RESET: (void)simimu_inject(d->simdev, SIMIMU_FAULT_RESET, 0); break;
+        case ORIENTD_FAULT_CLEAR: simimu_clear_faults(d->simdev); break;
+        }
+        d->next_fault++;
     }
 }
 
@@ -490,6 +582,15 @@ static uint8_t default_addr(orient_imu_part part)
     return part == ORIENT_IMU_LSM6DSO ? 0x6A : 0x68;
 }
 
+/* The simulated part's data source: the trace rows (zero-order hold), held at the first row during start-up, then
+ * shifted in time so that row k is served at simulated time src_shift + rows[k].t. The microsecond added to the
+ * look-up keeps a sample due exactly at a row's time on that row despite rounding (the simulated clock counts ns). */
+static int trace_source(void *ctx, double t, orient_sim_input *out)
+{
+    orientd *d = ctx;
+    return orient_sim_table_source(&d->table, d->src_hold ? d->rows[0].t : t - d->src_shift + 1e-6, out);
+}
+
 static int load_trace(orientd *d)
 {
     static orient_trace tr;
@@ -497,6 +598,7 @@ static int load_trace(orientd *d)
     size_t cap = 0;
     int rc;
     orient_vec3 last_g = {0, 0, 0}, last_a = {0, 0, OR_R(9.80665)};
+    double first = 0.0;
     if (!d->opt.trace[0]) {
         logmsg("--imu sim needs --trace FILE (a trace CSV, CONVENTIONS.md)");
         return -1;
@@ -521,12 +623,15 @@ static int load_trace(orientd *d)
             }
             cap = ncap;
         }
-        if (d->nrows == 0) d->t_offset = s.t > 0 ? s.t : 0.0;
+        if (d->nrows == 0) {
+            first = s.t;
+            d->tl0 = s.t > 0 ? s.t : 0.0; /* timestamps on the wire are unsigned */
+        }
         d->truth[d->nrows] = s.has_truth ? s.truth : orient_quat_make(NAN, 0, 0, 0);
         if (s.has_truth) d->have_truth = true;
         r = &d->rows[d->nrows++];
         memset(r, 0, sizeof *r);
-        r->t = s.t - d->t_offset;
+        r->t = s.t - first;
         /* Empty gyro/acc fields ("not measured") hold the previous value: the simulated sensor keeps showing it. */
         if (s.has_gyr) last_g = s.gyr;
         if (s.has_acc) last_a = s.acc;
@@ -553,7 +658,7 @@ static int load_trace(orientd *d)
     orient_trace_close(&tr);
     d->table.rows = d->rows;
     d->table.n = d->nrows;
-    d->t_end = d->rows[d->nrows - 1].t + d->t_offset;
+    d->t_end = d->rows[d->nrows - 1].t + d->tl0;
     return 0;
 }
 
@@ -571,14 +676,19 @@ static int open_imu(orientd *d, orient_imu_part part, uint8_t addr)
     /* The magnetometer is used when the board has one (SET_MODE 9d may come later); without one the IMU is opened
      * alone and 9d runs as 6d (said in a TEXT line at start). */
     cfg.use_mag = true;
+    cfg.lpf_hz = (orient_real)d->opt.lpf;
     rc = orient_imu_open(&d->imu, part, &d->bus, addr, &cfg);
-    if (rc != ORIENT_OK) {
+    if (rc != ORIENT_OK && strncmp(orient_imu_error_detail(&d->imu), "magnetometer", 12) == 0) {
+        /* The IMU itself answered and only the magnetometer failed: go on without it (imu.h details name the
+         * device that failed). An IMU that failed is reported as such, not retried. */
+        snprintf(d->mag_fail, sizeof d->mag_fail, "%s (%s)", orient_imu_error_detail(&d->imu), orient_strerror(rc));
         cfg.use_mag = false;
         rc = orient_imu_open(&d->imu, part, &d->bus, addr, &cfg);
     }
     if (rc != ORIENT_OK) {
-        logmsg("%s at 0x%02x: %s%s%s", orient_imu_part_name(part), addr, orient_strerror(rc),
-               (!d->sim && d->i2c.error[0]) ? ": " : "", (!d->sim && d->i2c.error[0]) ? d->i2c.error : "");
+        logmsg("%s at 0x%02x: %s (%s)%s%s", orient_imu_part_name(part), addr, orient_strerror(rc),
+               orient_imu_error_detail(&d->imu), (!d->sim && d->i2c.error[0]) ? ": " : "",
+               (!d->sim && d->i2c.error[0]) ? d->i2c.error : "");
         return -1;
     }
     d->imu_open = true;
@@ -599,7 +709,8 @@ static int setup(orientd *d)
     d->sim = strcmp(d->opt.imu, "sim") == 0;
     if (d->sim) {
         if (load_trace(d) != 0) return -1;
-        d->simdev = simimu_create(d->opt.sim_part, orient_sim_table_source, &d->table);
+        d->src_hold = true;
+        d->simdev = simimu_create(d->opt.sim_part, trace_source, d);
         if (!d->simdev) {
             logmsg("--sim-part: '%s' is not a simulated board (%s)", d->opt.sim_part, simimu_names());
             return -1;
@@ -612,6 +723,10 @@ static int setup(orientd *d)
         if (part == ORIENT_IMU_NONE) {
             logmsg("--imu: '%s' is not a supported part (mpu6050, mpu6500, mpu9250, lsm6dso, icm42688, sim)",
                    d->opt.imu);
+            return -1;
+        }
+        if (d->opt.nfaults > 0) {
+            logmsg("--sim-fault needs --imu sim (faults are injected into the simulated part)");
             return -1;
         }
         if (d->opt.rate <= 0) d->opt.rate = DEFAULT_HW_RATE;
@@ -635,7 +750,20 @@ static int setup(orientd *d)
         logmsg("--out-rate %g Hz is above the sensor rate %g Hz", d->opt.out_rate, d->opt.rate);
         return -1;
     }
+    if (d->sim) {
+        /* Faults timed before the trace's first t act on the driver's start-up (e.g. an IMU that does not answer). */
+        sort_faults(d);
+        d->t_offset = d->tl0 - simimu_time(d->simdev);
+        inject_faults(d, simimu_time(d->simdev));
+    }
     if (open_imu(d, part, addr) != 0) return -1;
+    if (d->sim) {
+        /* Start-up is over: the next data-ready edge is the first sample the driver reads; it gets row 0. */
+        double t1 = simimu_next_drdy(d->simdev);
+        d->src_shift = t1 >= 0 ? t1 : simimu_time(d->simdev);
+        d->t_offset = d->tl0 - d->src_shift;
+        d->src_hold = false;
+    }
 
     /* Command state = the configuration; flags set its initial values. */
     if (sscanf(ORIENT_VERSION_STRING, "%u.%u.%u", &a, &b, &c) == 3) {
@@ -718,7 +846,8 @@ static int setup(orientd *d)
               d->sim ? "simulated line" : (d->drdy.kind == ORIENT_DRDY_GPIO ? orient_drdy_api() : "timer"),
               d->opt.mode == 0 ? "gyro" : d->opt.mode == 1 ? "6d" : "9d", (double)d->cmd.cfg.rate_hz);
     if (d->opt.mode == ORIENT_MODE_9D && orient_imu_mag_part(&d->imu) == ORIENT_MAG_NONE)
-        send_text(d, "mode 9d without a magnetometer: heading is not referenced");
+        send_text(d, "mode 9d without a magnetometer: heading is not referenced%s%s", d->mag_fail[0] ? "; " : "",
+                  d->mag_fail);
     orient_notify_init(&d->notify);
     (void)orient_notify_send(&d->notify, "READY=1");
     d->rate_win_us = now_us(d);
@@ -758,8 +887,18 @@ static void run_sim(orientd *d)
 {
     uint64_t wall0 = orient_clock_us();
     double sim0 = simimu_time(d->simdev);
+    if (!d->opt.fast) {
+        /* Timeline time T is paced to CLOCK_MONOTONIC wall0 + (T - t_offset - sim0): the offset lets a receiver
+         * compare frame timestamps (trace time) with its own CLOCK_MONOTONIC receive times (latency). */
+        long long off = (long long)wall0 - llround((d->t_offset + sim0) * 1e6);
+        send_text(d, "timestamps: trace time; CLOCK_MONOTONIC_us = timestamp_us + %lld", off);
+    } else {
+        send_text(d, "timestamps: trace time (--fast: not paced, not tied to CLOCK_MONOTONIC)");
+    }
     while (!g_stop && !d->done) {
         double tn = simimu_next_drdy(d->simdev);
+        inject_faults(d, tn >= 0 ? tn : simimu_time(d->simdev) + d->period);
+        tn = simimu_next_drdy(d->simdev); /* a fault may have moved or removed the edge */
         if (tn < 0) {
             /* No edge scheduled (a stuck line): read on the sample grid anyway and count the missed edge. */
             tn = simimu_time(d->simdev) + d->period;
@@ -783,7 +922,9 @@ static void run_sim(orientd *d)
         if (port_lost(d)) break;
         if (simimu_source_ended(d->simdev)) d->trace_ended = true;
         if (d->trace_ended) {
-            send_text(d, "trace %s ended after %llu samples", d->opt.trace, (unsigned long long)d->samples);
+            send_text(d, "trace %s ended: %llu samples streamed from its %zu rows (t %.6f .. %.6f s)", d->opt.trace,
+                      (unsigned long long)d->samples, d->nrows, d->have_t ? d->first_t : 0.0,
+                      d->have_t ? d->last_t : 0.0);
             break;
         }
     }
@@ -795,6 +936,8 @@ static void run_hw(orientd *d)
     int watchdog_ms = (int)(20.0 * 1000.0 * d->period);
     uint64_t last_event = orient_clock_us();
     if (watchdog_ms < 50) watchdog_ms = 50;
+    send_text(d, "timestamps: CLOCK_MONOTONIC_us = timestamp_us + 0 (the data-ready edge%s)",
+              d->drdy.kind == ORIENT_DRDY_GPIO ? ", kernel timestamp" : ": timer tick");
     while (!g_stop && !d->done) {
         short rev = poll_port(d, watchdog_ms, d->drdy.fd);
         uint64_t ts_ns = 0;
@@ -808,8 +951,8 @@ static void run_hw(orientd *d)
             }
             if (n > 0) {
                 last_event = orient_clock_us();
-                /* Without the FIFO only the newest sample is still in the data registers. */
-                if (!d->imu.fixed.cfg.use_fifo && n > 1) d->dropped_samples += (uint32_t)(n - 1);
+                /* Without the FIFO only the newest sample is still in the data registers: the n - 1 before it
+                 * are lost, which process_sample counts from the hole they leave before t. */
                 read_imu(d, (double)ts_ns * 1e-9);
             }
         } else if (orient_clock_us() - last_event >= (uint64_t)watchdog_ms * 1000u) {

@@ -40,6 +40,16 @@ static void identity_calib(orient_sensor_calib *c)
     for (int i = 0; i < 9; i++) c->matrix[i] = (i % 4 == 0) ? 1.0f : 0.0f;
 }
 
+static void cal_clear(orient_cmd_state *st)
+{
+    st->cal_n = 0;
+    for (int i = 0; i < 6; i++) st->cal_sum[i] = st->cal_sumsq[i] = 0.0;
+    for (int h = 0; h < 2; h++) {
+        st->cal_half_n[h] = st->cal_mag_n[h] = 0;
+        for (int i = 0; i < 3; i++) st->cal_half_acc[h][i] = st->cal_half_mag[h][i] = 0.0;
+    }
+}
+
 void orient_cmd_init(orient_cmd_state *st, float sensor_rate_hz, const char *part, const uint8_t fw_version[3])
 {
     orient_device_config *c = &st->cfg;
@@ -62,7 +72,7 @@ void orient_cmd_init(orient_cmd_state *st, float sensor_rate_hz, const char *par
     st->cal_seconds = 0.0f;
     st->cal_t0 = 0.0;
     st->cal_n = 0;
-    for (int i = 0; i < 6; i++) st->cal_sum[i] = st->cal_sumsq[i] = 0.0;
+    cal_clear(st);
 }
 
 uint32_t orient_cmd_decimation(float sensor_rate_hz, float hz)
@@ -110,7 +120,8 @@ static bool is_query(uint8_t cmd)
 /* 3x3 determinant of a row-major matrix, in double so that the singularity test is not rounding-limited. */
 static double det3(const float *m)
 {
-    double a = m[0], b = m[1], c = m[2], d = m[3], e = m[4], f = m[5], g = m[6], h = m[7], i = m[8];
+    double a = (double)m[0], b = (double)m[1], c = (double)m[2], d = (double)m[3], e = (double)m[4],
+           f = (double)m[5], g = (double)m[6], h = (double)m[7], i = (double)m[8];
     return a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g);
 }
 
@@ -190,8 +201,7 @@ bool orient_cmd_handle(orient_cmd_state *st, const orient_message *cmd, const or
         st->calibrating = true;
         st->cal_cmd_seq = cmd->h.seq;
         st->cal_seconds = sec;
-        st->cal_n = 0;
-        for (int i = 0; i < 6; i++) st->cal_sum[i] = st->cal_sumsq[i] = 0.0;
+        cal_clear(st);
         return false; /* the reply comes when the window is over */
     }
     case ORIENT_CMD_SET_MOUNTING: {
@@ -294,16 +304,45 @@ static void cal_reply(orient_cmd_state *st, orient_msg_reply *reply, uint8_t sta
     st->calibrating = false;
 }
 
+/* |mean of half 1 - mean of half 0| of three sums, or 0 when a half has no samples. */
+static double half_drift(const double sum[2][3], const uint32_t n[2])
+{
+    double d2 = 0.0;
+    if (n[0] == 0 || n[1] == 0) return 0.0;
+    for (int i = 0; i < 3; i++) {
+        double d = sum[1][i] / n[1] - sum[0][i] / n[0];
+        d2 += d * d;
+    }
+    return sqrt(d2);
+}
+
 bool orient_cmd_cal_sample(orient_cmd_state *st, double t, const float gyr[3], const float acc[3],
                            orient_msg_reply *reply, uint32_t *actions)
 {
+    return orient_cmd_cal_sample_mag(st, t, gyr, acc, NULL, reply, actions);
+}
+
+bool orient_cmd_cal_sample_mag(orient_cmd_state *st, double t, const float gyr[3], const float acc[3],
+                               const float mag[3], orient_msg_reply *reply, uint32_t *actions)
+{
     double mean[6], var[6];
     bool rest = true;
+    int half;
 
     *actions = 0;
     if (!st->calibrating) return false;
     if (!all_finite(gyr, 3) || (acc && !all_finite(acc, 3)) || !isfinite(t)) return false; /* skip bad input */
+    if (mag && !all_finite(mag, 3)) mag = NULL; /* a bad field reading only loses the field check's sample */
     if (st->cal_n == 0) st->cal_t0 = t;
+    half = t - st->cal_t0 < 0.5 * (double)st->cal_seconds ? 0 : 1;
+    if (acc) {
+        st->cal_half_n[half]++;
+        for (int i = 0; i < 3; i++) st->cal_half_acc[half][i] += (double)acc[i];
+    }
+    if (mag) {
+        st->cal_mag_n[half]++;
+        for (int i = 0; i < 3; i++) st->cal_half_mag[half][i] += (double)mag[i];
+    }
     for (int i = 0; i < 3; i++) {
         st->cal_sum[i] += (double)gyr[i];
         st->cal_sumsq[i] += (double)gyr[i] * (double)gyr[i];
@@ -322,6 +361,9 @@ bool orient_cmd_cal_sample(orient_cmd_state *st, double t, const float gyr[3], c
         double tg = (double)ORIENT_CAL_REST_GYR_STD, ta = (double)ORIENT_CAL_REST_ACC_STD;
         if (var[i] > tg * tg || var[3 + i] > ta * ta) rest = false;
     }
+    if (half_drift(st->cal_half_acc, st->cal_half_n) > (double)ORIENT_CAL_REST_ACC_DRIFT ||
+        half_drift(st->cal_half_mag, st->cal_mag_n) > (double)ORIENT_CAL_REST_MAG_DRIFT)
+        rest = false;
     if (!rest) {
         cal_reply(st, reply, ORIENT_REPLY_FAILED);
         return true;

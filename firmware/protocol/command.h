@@ -77,6 +77,15 @@ typedef struct {
 #define ORIENT_CAL_REST_GYR_STD 0.034906585f /* 2 deg/s in rad/s */
 #define ORIENT_CAL_REST_ACC_STD 0.5f
 #define ORIENT_CAL_MIN_SAMPLES 10u
+/* A slow steady rotation passes the standard-deviation test (a constant rate has none) and would be taken for a
+ * bias; it shows as a change of the gravity (and field) direction between the window's halves. FAILED when the mean
+ * accelerometer of the second half differs from the first half's by more than ORIENT_CAL_REST_ACC_DRIFT (about 0.6
+ * deg of tilt of 1 g; 20 times the rest noise of a half-window mean of 100 MPU-9250 samples) or the magnetometer's
+ * by more than ORIENT_CAL_REST_MAG_DRIFT (about 3 deg of turn of a 20 uT horizontal field, for a turn about the
+ * vertical that the accelerometer cannot see; 4 times the noise of two 5-sample means of an AK8963). Over a 1 s
+ * window that catches about 1.2 deg/s of tilting and 6 deg/s of turning. */
+#define ORIENT_CAL_REST_ACC_DRIFT 0.1f /* m/s^2 */
+#define ORIENT_CAL_REST_MAG_DRIFT 1.0f /* uT */
 
 typedef struct {
     orient_device_config cfg;
@@ -91,6 +100,8 @@ typedef struct {
     double cal_t0;
     uint32_t cal_n;
     double cal_sum[6], cal_sumsq[6]; /* gyro xyz, acc xyz */
+    uint32_t cal_half_n[2], cal_mag_n[2];     /* samples (with acc / with mag) in each half of the window */
+    double cal_half_acc[2][3], cal_half_mag[2][3]; /* their sums */
 } orient_cmd_state;
 
 /* Defaults: stopped, mode 6d, quaternion only, no samples, STATUS every 1000 ms, rate = sensor rate, identity
@@ -113,9 +124,15 @@ bool orient_cmd_handle(orient_cmd_state *st, const orient_message *cmd, const or
 /* One raw (uncalibrated, sensor-frame) sample while calibrating: t in s, gyr rad/s, acc m/s^2 (acc may be NULL).
  * The window ends at the first sample at least `seconds` after the first one, and not before
  * ORIENT_CAL_MIN_SAMPLES samples. Returns true when the calibration has ended and *reply holds its REPLY: OK with the bias (then cfg.calib[gyro]
- * .offset is the bias and ORIENT_ACT_CALIBRATION is set) or FAILED when the sensor was not at rest. */
+ * .offset is the bias and ORIENT_ACT_CALIBRATION is set) or FAILED when the sensor was not at rest (a standard
+ * deviation over the thresholds above, or the accelerometer mean drifting between the window's halves). */
 bool orient_cmd_cal_sample(orient_cmd_state *st, double t, const float gyr[3], const float acc[3],
                            orient_msg_reply *reply, uint32_t *actions);
+
+/* As orient_cmd_cal_sample, with the raw magnetometer reading (uT, sensor frame) where this sample has a fresh one
+ * (mag may be NULL): a change of the field's direction over the window also means "not at rest". */
+bool orient_cmd_cal_sample_mag(orient_cmd_state *st, double t, const float gyr[3], const float acc[3],
+                               const float mag[3], orient_msg_reply *reply, uint32_t *actions);
 
 /* Abort a calibration in progress (e.g. the sensor stopped delivering samples): *reply gets FAILED. */
 bool orient_cmd_cal_abort(orient_cmd_state *st, orient_msg_reply *reply);

@@ -342,6 +342,58 @@ static void test_coning_correction(void)
     CHECK_MSG(e_con < 0.5 * e_exp, "coning: exp %g deg, exp+coning %g deg after 10 s", e_exp, e_con);
 }
 
+/* Runs 6D over 600 s of smooth rotation about all axes (up to ~3 rad/s) seen by a gyro with scale-factor and
+ * cross-axis errors E (reads (I + E) w); returns the RMS inclination error over the last 200 s and leaves the
+ * estimator's correction matrix in m. */
+static double run_scaled_gyro(const orient_ahrs_settings *s, const double E[9], orient_real m[9])
+{
+    orient_ahrs e;
+    orient_ahrs_init(&e, s, ORIENT_MODE_6D);
+    orient_quat truth = orient_quat_from_axis_angle(v3(1, 1, 0), (orient_real)0.3);
+    const double dt = 0.005;
+    double se = 0;
+    int n = 0;
+    for (int i = 0; i < 120000; i++) {
+        double t = i * dt, tm = t - dt / 2;
+        double w[3] = {3.0 * sin(0.7 * tm), 2.5 * sin(1.1 * tm + 1), 2.0 * sin(0.5 * tm + 2)};
+        if (i > 0) {
+            truth = orient_quat_normalize(orient_quat_mul(truth, orient_quat_exp(v3(w[0] * dt, w[1] * dt, w[2] * dt))));
+        }
+        orient_vec3 g = v3(w[0] + E[0] * w[0] + E[1] * w[1] + E[2] * w[2], w[1] + E[3] * w[0] + E[4] * w[1] + E[5] * w[2],
+                           w[2] + E[6] * w[0] + E[7] * w[1] + E[8] * w[2]);
+        orient_vec3 a = to_body(truth, G_WORLD);
+        orient_ahrs_update(&e, t, g, &a, NULL);
+        if (t >= 400) {
+            double d = incl_err_deg(orient_ahrs_quat(&e), truth);
+            se += d * d;
+            n++;
+        }
+    }
+    orient_ahrs_gyro_correction(&e, m);
+    return sqrt(se / n);
+}
+
+static void test_gyro_scale_estimation(void)
+{
+    /* 1.5% / -1% scale errors on x / y and 0.8% cross-axis (y reads 0.008 of x): learned in motion from the
+     * inclination corrections, so that the drift they cause no longer tilts the estimate */
+    const double E[9] = {0.015, 0, 0, 0.008, -0.01, 0, 0, 0, 0};
+    orient_real m[9], m_off[9];
+    orient_ahrs_settings s = orient_ahrs_default_settings;
+    double err_on = run_scaled_gyro(&s, E, m);
+    s.tau_scale = 0;
+    double err_off = run_scaled_gyro(&s, E, m_off);
+    /* M corrects (I + E) w back to w: M = (I + E)^-1 - I ~ -E. The scale factors and the symmetric part of the
+     * cross-axis error are learned well; its antisymmetric part (a small rotation of the gyro's axes against the
+     * accelerometer's) only weakly observable, so it is not checked. */
+    double sym = ((double)m[1] + (double)m[3]) / 2;
+    CHECK_MSG(fabs((double)m[0] + 0.015) < 0.002 && fabs((double)m[4] - 0.01) < 0.002 && fabs(sym + 0.004) < 0.002,
+              "correction diag %g %g, symmetric (0,1) %g; expected about -0.015, 0.01, -0.004", (double)m[0],
+              (double)m[4], sym);
+    CHECK_MSG(m_off[0] == 0 && m_off[4] == 0, "tau_scale 0 must leave M at zero");
+    CHECK_MSG(err_on < 0.5 * err_off, "inclination RMS with the scale loop %g deg, without %g deg", err_on, err_off);
+}
+
 static void test_hard_iron(void)
 {
     /* a magnet fixed to the sensor (+15 uT along body z, -8 along x) while it turns about changing axes: the
@@ -383,6 +435,7 @@ int main(void)
     test_slow_magnetometer();
     test_output_always_unit();
     test_coning_correction();
+    test_gyro_scale_estimation();
     test_hard_iron();
     return check_report("test_ahrs");
 }

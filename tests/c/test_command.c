@@ -358,6 +358,48 @@ static void test_calibration(void)
                   st.cfg.calib[0].offset[0] == before,
               "calibration while moving fails and changes nothing");
     }
+    /* A slow steady rotation has no rate variance: it must not be taken for a bias (it once was: 5 deg/s about x
+     * tilts gravity by 5 deg over the window, an accelerometer std of only 0.25 m/s^2). */
+    {
+        const float w = 5.0f * 0.017453293f;
+        bool done = false;
+        float before = st.cfg.calib[0].offset[0];
+        m = mk(610, ORIENT_CMD_CALIBRATE_GYRO, a, 4);
+        (void)run(&st, &m, NULL);
+        for (int i = 0; i < 400 && !done; i++) {
+            const float th = w * (float)i * 0.005f;
+            const float g[3] = {w, 0.0f, 0.0f};
+            const float acc[3] = {0.0f, 9.81f * sinf(th), 9.81f * cosf(th)};
+            done = orient_cmd_cal_sample(&st, 30.0 + i * 0.005, g, acc, &rep, &act);
+        }
+        CHECK(done && rep.status == ORIENT_REPLY_FAILED && rep.cmd_seq == 610 && act == 0 &&
+                  st.cfg.calib[0].offset[0] == before,
+              "slow tilting rotation fails (status %d)", rep.status);
+        /* A turn about the vertical (10 deg/s): only the magnetometer sees it. */
+        done = false;
+        m = mk(611, ORIENT_CMD_CALIBRATE_GYRO, a, 4);
+        (void)run(&st, &m, NULL);
+        for (int i = 0; i < 400 && !done; i++) {
+            const float th = 2.0f * w * (float)i * 0.005f;
+            const float g[3] = {0.0f, 0.0f, 2.0f * w};
+            const float acc[3] = {0.0f, 0.0f, 9.81f};
+            const float mag[3] = {20.0f * sinf(th), 20.0f * cosf(th), -45.0f};
+            done = orient_cmd_cal_sample_mag(&st, 40.0 + i * 0.005, g, acc, i % 2 ? mag : NULL, &rep, &act);
+        }
+        CHECK(done && rep.status == ORIENT_REPLY_FAILED && rep.cmd_seq == 611, "slow turn about the vertical fails");
+        /* At rest with realistic noise (acc +-0.05 m/s^2, field +-0.5 uT): OK, with the field checked too. */
+        done = false;
+        m = mk(612, ORIENT_CMD_CALIBRATE_GYRO, a, 4);
+        (void)run(&st, &m, NULL);
+        for (int i = 0; i < 400 && !done; i++) {
+            const float n1 = (float)((int)(rnd() % 2001) - 1000) * 1e-3f, n2 = (float)((int)(rnd() % 2001) - 1000) * 1e-3f;
+            const float g[3] = {0.01f + 0.002f * n1, -0.02f, 0.005f + 0.002f * n2};
+            const float acc[3] = {0.05f * n1, 0.05f * n2, 9.81f + 0.05f * n1 * n2};
+            const float mag[3] = {0.5f * n2, 20.0f + 0.5f * n1, -45.0f};
+            done = orient_cmd_cal_sample_mag(&st, 50.0 + i * 0.005, g, acc, i % 2 ? mag : NULL, &rep, &act);
+        }
+        CHECK(done && rep.status == ORIENT_REPLY_OK && rep.cmd_seq == 612, "noisy rest passes (status %d)", rep.status);
+    }
     /* Non-finite samples are skipped; too few samples fail; abort replies FAILED. */
     {
         const float bad[3] = {NAN, 0, 0};

@@ -327,19 +327,25 @@ def test_port_disappears_mid_stream_with_garbage_on_the_line(capture, tmp_path):
 @needs_orientd
 def test_orientd_killed_while_logging(good_trace, tmp_path):
     """The device side dies (SIGKILL: no flush, no goodbye) while `orient log` reads its pty at 200 Hz: the log
-    ends by itself, complete, with no hole in what it has."""
+    ends by itself, complete, with no hole in what it has. orientd starts stopped and gets START once the logger
+    has the port open, so that no frame is lost to a logger still starting up (that would be a gap, not this)."""
     link = tmp_path / "pty"
     d = subprocess.Popen([str(ORIENTD), "--imu", "sim", "--trace", str(good_trace), "--realtime", "--port", "pty",
-                          "--pty-link", str(link), "--content", "all"], stdout=subprocess.DEVNULL,
+                          "--pty-link", str(link), "--content", "all", "--stopped"], stdout=subprocess.DEVNULL,
                          stderr=subprocess.PIPE)
     out = tmp_path / "killed.csv"
     lg = None
     try:
         wait_until(link.is_symlink, 10, "orientd's pty")
-        lg = subprocess.Popen([PY, "-m", "orient.cli", "log", "--port", os.path.realpath(link), "-o", str(out),
-                               "-q", "--duration", "60"], stderr=subprocess.PIPE)
+        slave = os.path.realpath(link)
+        lg = subprocess.Popen([PY, "-m", "orient.cli", "log", "--port", slave, "-o", str(out), "-q",
+                               "--duration", "60"], stderr=subprocess.PIPE)
         wait_until(lambda: Path(str(out) + ".part").exists(), 20, "orient log to open the pty")
+        fd = os.open(slave, os.O_WRONLY | os.O_NOCTTY)
+        os.write(fd, b"\0" + P.Encoder(seq=1).command(P.CMD_START))  # writing does not take the logger's bytes
+        os.close(fd)
         time.sleep(1.0)
+        assert d.poll() is None, "orientd ended before it was killed"
         d.kill()
         d.wait(5)
         _, err = lg.communicate(timeout=15)
@@ -388,7 +394,8 @@ def test_garbage_on_orientds_command_path(good_trace, tmp_path):
             pump(0.05)
         os.write(fd, b"\0" + P.Encoder(seq=500).command(P.CMD_GET_STATUS))
         pump(0.5)
-        assert d.poll() is None, "orientd died on garbage: " + d.stderr.read().decode()
+        if d.poll() is not None:  # the 3 s trace may have ended on a slow machine; a crash is not a clean exit
+            assert d.returncode == 0, "orientd died on garbage: " + d.stderr.read().decode()
         d.send_signal(signal.SIGTERM)
         pump(1.0)
         os.close(fd)
@@ -458,10 +465,10 @@ def test_i2c_device_stops_answering_mid_record(tmp_path):
 # ----------------------------------------------------------------------------------------------- full disk
 @pytest.fixture
 def tiny_disk(tmp_path):
-    """A 64 KiB tmpfs (root can mount one); else None (the /dev/full case below still runs)."""
+    """A 16 KiB tmpfs (root can mount one); else None (the /dev/full case below still runs)."""
     mnt = tmp_path / "tiny"
     mnt.mkdir()
-    r = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs", str(mnt)], capture_output=True)
+    r = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=16k", "tmpfs", str(mnt)], capture_output=True)
     if r.returncode != 0:
         yield None
         return
@@ -472,7 +479,7 @@ def tiny_disk(tmp_path):
 
 
 def test_disk_full_while_logging(capture, tmp_path, tiny_disk):
-    """orient log onto a disk that fills up (a 64 KiB tmpfs; the 400-frame log is ~4 times that): a clear message,
+    """orient log onto a disk that fills up (a 16 KiB tmpfs; the 400-frame log is 60-80 KiB): a clear message,
     exit 1, the file renamed into place, whole lines only, and every row in it exactly the device's frame."""
     if tiny_disk is None:
         pytest.skip("cannot mount a tmpfs here (not root?); the /dev/full case covers the message")

@@ -289,6 +289,8 @@ def test_config_file_and_flags_override(tmp, trace3):
     (["--imu", "sim", "--addr", "0x99"], 2, "--addr"),
     (["--imu", "sim", "--frobnicate"], 2, "unknown option"),
     (["--port"], 2, "missing value"),
+    (["--imu", "mpu6050", "--sim-fault", "reset@1"], 1, "--sim-fault needs --imu sim"),
+    (["--imu", "sim", "--sim-fault", "reset@1:2"], 2, "only nack and short-read take :N"),
 ])
 def test_bad_input_clear_error(args, code, message):
     p = subprocess.run([str(ORIENTD), *args], capture_output=True, timeout=30, text=True)
@@ -562,3 +564,176 @@ def test_calibrate_gyro_command_on_stdin(tmp):
     after = [s for s in by_type(msgs, P.Sample) if s.seq > r.seq]
     assert len(after) > 200
     assert np.allclose(np.mean([s.gyr for s in after], axis=0), 0.0, atol=1.5e-3)
+
+
+# ------------------------------------------------------------------------------------------------ issue-5 findings
+def _imusim(args):
+    try:
+        from imusim.cli import main as imusim_main
+    except ImportError:
+        pytest.skip("imusim not importable")
+    assert imusim_main(args) in (0, None)
+
+
+@pytest.fixture(scope="module")
+def noisy2(tmp):
+    """A short realistic trace (MPU-9250 noise, bias, quantization in the trace itself), on the 200 Hz grid."""
+    path = tmp / "handheld200.csv"
+    _imusim(["generate", "handheld", "--preset", "mpu9250", "--rate", "200", "--duration", "2", "--seed", "4",
+             "-o", str(path)])
+    return path
+
+
+def _stream_fast(trace, *extra):
+    p = subprocess.run([str(ORIENTD), "--imu", "sim", "--trace", str(trace), "--port", "-", "--fast", *map(str, extra)],
+                       capture_output=True, timeout=60, stdin=subprocess.DEVNULL)
+    assert p.returncode == 0, p.stderr.decode()
+    dec, msgs = decode(p.stdout)
+    return dec, msgs, p.stderr.decode()
+
+
+def _replay(trace, mode):
+    p = subprocess.run([str(ORIENTD), "--replay", str(trace), "--mode", mode], capture_output=True, text=True,
+                       timeout=60)
+    assert p.returncode == 0, p.stderr
+    return np.loadtxt(p.stdout.splitlines()[1:], delimiter=",", ndmin=2)
+
+
+@pytest.mark.parametrize("mode, bound_deg", [("gyro", 0.2), ("6d", 0.2), ("9d", None)])
+def test_stream_equals_replay(noisy2, mode, bound_deg):
+    """`--imu sim` runs the estimator as `--replay` does: one sample per trace row from the first row on (the
+    part's start-up is held at row 0), stamped with the trace's own t, same settings and start. What differs is
+    the simulated sensor (int16 quantization, its low-pass; in 9d the AK8963's 100 Hz field on every other
+    sample, its first reading on the third): the orientations agree within that."""
+    dec, msgs, _ = _stream_fast(noisy2, "--mode", mode)
+    ori = check_stream(dec, msgs, 200)
+    trace = read_trace(noisy2)
+    rep = _replay(noisy2, mode)
+    assert len(ori) == len(trace.t) == len(rep)
+    assert np.allclose([o.t for o in ori], trace.t, atol=1e-6)
+    ang = np.degrees(R.quat_angle_between(np.array([o.q for o in ori]), rep[:, 1:5]))
+    if bound_deg is not None:
+        assert ang.max() < bound_deg, (mode, np.median(ang), ang.max())
+    else:
+        ang = ang[10:]  # from the third sample on the field is in; the first heading comes from it
+        assert np.median(ang) < 1.5 and np.percentile(ang, 95) < 3.0, (np.median(ang), ang.max())
+
+
+def test_trace_end_no_samples_past_it(noisy2):
+    """The last sample is the trace's last row (the zero-order hold past the end produces nothing), and the end
+    message counts what was streamed."""
+    trace = read_trace(noisy2)
+    for part, rate in (("mpu9250", 200.0), ("lsm6dso", 208.0), ("icm42688", 200.0)):
+        _, msgs, err = _stream_fast(noisy2, "--sim-part", part)
+        ori = by_type(msgs, P.Orientation)
+        t = np.array([o.t for o in ori])
+        assert t[0] == pytest.approx(trace.t[0], abs=1e-6) and t[-1] <= trace.t[-1] + 1e-6, (part, t[0], t[-1])
+        assert t[-1] > trace.t[-1] - 1.0 / rate - 1e-6, part
+        end = [m.text for m in by_type(msgs, P.Text) if "ended" in m.text]
+        assert end and ("ended: %d samples streamed from its %d rows" % (len(ori), len(trace.t))) in end[0], end
+        assert by_type(msgs, P.Status)[-1].samples == len(ori)
+
+
+def test_realtime_timestamps_map_to_monotonic(tmp, trace3):
+    """--realtime: a TEXT line gives CLOCK_MONOTONIC_us = timestamp_us + OFFSET, so a receiver's
+    time.monotonic() minus the frame's time is the latency: small and never negative."""
+    import re
+    link = tmp / "pty_clock"
+    p = start(["--imu", "sim", "--trace", trace3, "--port", "pty", "--pty-link", link, "--realtime",
+               "--duration", "1.0"])
+    lat = []
+    off = []
+    dec = P.Decoder()
+
+    def on_chunk(chunk):
+        now_us = time.monotonic_ns() // 1000
+        for m in dec.feed(chunk):
+            if isinstance(m, P.Text):
+                g = re.search(r"CLOCK_MONOTONIC_us = timestamp_us \+ (-?\d+)", m.text)
+                if g:
+                    off.append(int(g.group(1)))
+            elif isinstance(m, P.Orientation) and off:
+                lat.append(now_us - (m.t_us + off[0]))
+    try:
+        wait_for(link, p)
+        fd = open_pty_reader(link)
+        read_fd(fd, p, seconds=20, on_chunk=on_chunk)
+        os.close(fd)
+        assert p.wait(10) == 0
+    finally:
+        if p.poll() is None:
+            p.kill()
+    assert len(off) == 1 and len(lat) > 150
+    lat = np.array(lat)
+    # A frame leaves after its sample's edge: never before it (2 us of rounding aside); the pty and this reader's
+    # 50 ms select() aside, within a few ms (loose: shared CI machines).
+    assert lat.min() >= -2, lat.min()
+    assert np.median(lat) < 50000, np.median(lat)
+    _, msgs, _ = _stream_fast(trace3, "--count", "1")
+    assert any("--fast: not paced" in m.text for m in by_type(msgs, P.Text))
+
+
+def test_calibrate_gyro_fails_on_slow_rotation(tmp):
+    """A slow steady rotation (5 deg/s: no rate variance at all) is not rest: CALIBRATE_GYRO answers FAILED and
+    leaves the gyro offset alone (it used to answer OK with the rotation as the 'bias')."""
+    path = tmp / "slow_rot.csv"
+    _imusim(["generate", "constant_rate", "--param", "dps=5", "--preset", "mpu9250", "--rate", "200", "--duration",
+             "2", "--seed", "1", "-o", str(path)])
+    enc = P.Encoder(seq=90)
+    # --realtime: the command surely arrives while the trace runs (with --fast a 2 s trace can be over first).
+    p = subprocess.run([str(ORIENTD), "--imu", "sim", "--trace", str(path), "--port", "-", "--realtime"],
+                       input=enc.command(P.CMD_CALIBRATE_GYRO, struct.pack("<f", 1.0)), capture_output=True,
+                       timeout=60)
+    assert p.returncode == 0, p.stderr.decode()
+    _, msgs = decode(p.stdout)
+    r = [m for m in by_type(msgs, P.Reply) if m.cmd_seq == 90]
+    assert len(r) == 1 and r[0].status == 3, [(m.cmd_seq, m.status) for m in by_type(msgs, P.Reply)]
+
+
+def test_sim_faults_recovery_and_details(trace3):
+    """Faults injected into the simulated part at a trace time: a part that resets itself is a recovery (said in a
+    TEXT line, no bus error counted, samples go on); samples read before a failed transfer are kept; error
+    messages carry the driver's detail next to the error."""
+    dec, msgs, err = _stream_fast(trace3, "--sim-fault", "reset@1.0", "--status-period", "0")
+    texts = [m.text for m in by_type(msgs, P.Text)]
+    assert any("reset itself" in t and "configured again" in t for t in texts), texts
+    assert "read failed" not in err
+    st = by_type(msgs, P.Status)[-1]
+    assert st.bus_errors == 0
+    t = np.array([o.t for o in by_type(msgs, P.Orientation)])
+    assert t[-1] > 2.9 and np.all(np.diff(t) > 0)
+    gap = np.diff(t).max()
+    assert 0.005 < gap < 0.3  # the part's own reset and start-up (simulated time) is the only gap
+    assert st.dropped_samples == int(round(gap / 0.005)) - 1
+    # Cut transfers (retried, then reported): every sample the driver returned arrives, nothing is invented.
+    dec, msgs, err = _stream_fast(trace3, "--sim-fault", "short-read@1.0:2")
+    ori = by_type(msgs, P.Orientation)
+    st = by_type(msgs, P.Status)[-1]
+    assert st.bus_errors >= 1 and st.samples == len(ori) == len(read_trace(trace3).t) - st.dropped_samples
+    # A FIFO overflow: the samples lost are counted once (the hole in the timeline), and the time stays sane (no
+    # pile-up of samples 1 us apart) for parts stamped by the edge and by their own clock.
+    n_rows = len(read_trace(trace3).t)
+    for part in ("mpu9250", "icm42688", "lsm6dso"):
+        dec, msgs, err = _stream_fast(trace3, "--sim-part", part, "--sim-fault", "overflow@1.0")
+        assert any("FIFO overflow" in m.text for m in by_type(msgs, P.Text)), part
+        st = by_type(msgs, P.Status)[-1]
+        dt = np.diff([o.t_us for o in by_type(msgs, P.Orientation)])
+        period_us = 1e6 / (208.0 if part == "lsm6dso" else 200.0)
+        # (The LSM6DSO keeps the fault's copies, 30 samples in one period: spread evenly, 300 us apart.)
+        assert dt.min() >= (100 if part == "lsm6dso" else period_us / 2), (part, dt.min())
+        if part == "mpu9250":
+            assert st.samples + st.dropped_samples == n_rows and 0 < st.dropped_samples < 10, \
+                (st.samples, st.dropped_samples)
+    # A bus that does not answer at start: the message says which device and how.
+    p = subprocess.run([str(ORIENTD), "--imu", "sim", "--trace", str(trace3), "--sim-fault", "nack@-1"],
+                       capture_output=True, text=True, timeout=30)
+    assert p.returncode == 1
+    lines = p.stderr.strip().splitlines()
+    assert len(lines) == 1 and "bus transfer failed (IMU: " in lines[0], p.stderr
+    # 9d on a board without a magnetometer: streams as 6d and says why the field is missing (which device, not
+    # "the device did not identify" alone).
+    _, msgs, err = _stream_fast(trace3, "--sim-part", "mpu6050", "--mode", "9d", "--count", "5")
+    assert "heading is not referenced; magnetometer: none answered" in err, err
+    p = subprocess.run([str(ORIENTD), "--imu", "sim", "--sim-fault", "melt@1"], capture_output=True, text=True,
+                       timeout=30)
+    assert p.returncode == 2 and "--sim-fault" in p.stderr and "KIND@T" in p.stderr

@@ -8,7 +8,8 @@
  * dt / (tau + dt), valid for any dt, so jitter and changed rates need no recomputed coefficients), a scalar
  * least-mean-squares bias update at a decimated rate instead of a 3x3 Kalman filter, and a heading correction
  * kept as a quaternion. Added: online hard-iron estimation from gyro-aided sample pairs (a magnet fixed to the
- * sensor), and an optional output prediction over the sensor's delay (settings.latency, off by default).
+ * sensor), in-motion estimation of the gyro's scale-factor and cross-axis errors in the same loop as the bias,
+ * and an optional output prediction over the sensor's delay (settings.latency, off by default).
  */
 #include <math.h>
 #include <stddef.h>
@@ -37,6 +38,12 @@ const orient_ahrs_settings orient_ahrs_default_settings = {
     .bias_motion_noise = OR_R(0.02),
     .tau_bias_var = OR_R(1.0),
     .tau_bias_mag = OR_R(0.0),
+    /* MEMS gyros' sensitivity is specified to +-1..3% and their cross-axis sensitivity to +-1..2% (MPU-9250 datasheet
+     * PS-MPU-9250A-01 table 1: +-3% and +-2%); at BROAD's fast rotations (rms 7-9 rad/s) 0.3% drifts 1.5 deg/s */
+    .tau_scale = OR_R(0.4),
+    .scale_clip = OR_R(0.03),
+    .cross_clip = OR_R(0.02),
+    .scale_min_rate = OR_R(2.6),
     .rest_tau = OR_R(0.1),
     .rest_th_gyr = OR_R(0.08),
     .rest_th_acc = OR_R(0.8),
@@ -116,6 +123,9 @@ void orient_ahrs_init(orient_ahrs *ahrs, const orient_ahrs_settings *settings, o
     e->rest_init = false;
     e->rest = false;
     e->bias = orient_vec3_make(0, 0, 0);
+    for (int i = 0; i < 9; i++) {
+        e->gm[i] = 0;
+    }
     e->bias_var = e->s.bias_clip * e->s.bias_clip;
     e->mag_ref_norm = 0;
     e->mag_ref_dip = 0;
@@ -218,15 +228,35 @@ static void rest_update(orient_ahrs *e, orient_vec3 gyr, const orient_vec3 *acc,
         e->rest_t = 0;
         e->rest = false;
     }
-    if (e->rest) {
-        /* At rest the filtered gyro is the bias (ahrs.h: "estimate the bias at rest"). */
-        orient_real kb = gain(dt, s->tau_bias_rest);
+    if (e->rest && dt > OR_R(0.0)) {
+        /* At rest the filtered gyro is the bias (ahrs.h: "estimate the bias at rest"). Kalman gain of a constant
+         * seen through white noise of density N: one sample of the low-passed gyro counts as a measurement of
+         * variance N^2 / dt, so a poorly known bias (start, after motion) is averaged in within a fraction of
+         * a second rather than tau_bias_rest; the gain never drops below dt / tau_bias_rest (a bias that drifts). */
+        orient_real rm = s->gyr_noise * s->gyr_noise / dt;
+        orient_real kb = e->bias_var / (e->bias_var + rm), kmin = gain(dt, s->tau_bias_rest);
+        if (!(kb > kmin)) {
+            kb = kmin;
+        }
         e->bias.x += kb * clampr(e->rest_gyr_lp.x - e->bias.x, s->bias_clip);
         e->bias.y += kb * clampr(e->rest_gyr_lp.y - e->bias.y, s->bias_clip);
         e->bias.z += kb * clampr(e->rest_gyr_lp.z - e->bias.z, s->bias_clip);
-        /* variance of a tau-average of white noise: N^2 / (2 tau) */
-        e->bias_var += kb * (s->gyr_noise * s->gyr_noise / (2 * s->tau_bias_rest) - e->bias_var);
+        /* floor: the variance of a tau-average of white noise, N^2 / (2 tau) */
+        orient_real vmin = s->gyr_noise * s->gyr_noise / (2 * s->tau_bias_rest);
+        e->bias_var -= kb * e->bias_var;
+        if (e->bias_var < vmin) {
+            e->bias_var = vmin;
+        }
     }
+}
+
+/* The rate the estimator integrates: bias removed, scale-factor and cross-axis errors corrected (u + M u). */
+static orient_vec3 corrected_rate(const orient_ahrs *e, orient_vec3 gyr)
+{
+    orient_vec3 u = orient_vec3_sub(gyr, e->bias);
+    const orient_real *m = e->gm;
+    return orient_vec3_make(u.x + m[0] * u.x + m[1] * u.y + m[2] * u.z, u.y + m[3] * u.x + m[4] * u.y + m[5] * u.z,
+                            u.z + m[6] * u.x + m[7] * u.y + m[8] * u.z);
 }
 
 static void integrate(orient_ahrs *e, orient_vec3 w, orient_real dt)
@@ -262,6 +292,10 @@ static void integrate(orient_ahrs *e, orient_vec3 w, orient_real dt)
  * the same low-pass as the accelerometer: c/T = -LP(R (b - b_est)). So y = -c/T + LP(R b_est) = LP(R) b, a
  * linear measurement of b in its horizontal (x, y) rows. Run every bias_decim samples on the summed
  * corrections (the low-pass spans seconds; this keeps the cost per sample low).
+ * Scale-factor and cross-axis errors drift the frame the same way: with the rate used w = u + M u, an error dM of
+ * the correction matrix drifts it at -R dM u, so the same innovation also measures M through the regressor
+ * LP(R (x) u) (the low-passed products R_ia u_b) - a normalized LMS step (Haykin, "Adaptive Filter Theory", ch. 6)
+ * with its own time constant tau_scale. Without rotation the regressor vanishes and M stays where it is.
  */
 static void motion_bias_update(orient_ahrs *e, orient_quat c, orient_real dt)
 {
@@ -280,7 +314,7 @@ static void motion_bias_update(orient_ahrs *e, orient_quat c, orient_real dt)
         return;
     }
     orient_quat q = orient_quat_mul(e->a, e->g);
-    orient_real r[8]; /* rows x and y of R, then R b_est (x, y) */
+    orient_real r[28]; /* rows x and y of R, then R b_est (x, y); scale loop: R (x) w (2 x 9), R M w (x, y) */
     orient_real xx = q.x * q.x, yy = q.y * q.y, zz = q.z * q.z;
     r[0] = 1 - 2 * (yy + zz);
     r[1] = 2 * (q.x * q.y - q.w * q.z);
@@ -291,14 +325,31 @@ static void motion_bias_update(orient_ahrs *e, orient_quat c, orient_real dt)
     orient_vec3 b = e->bias;
     r[6] = r[0] * b.x + r[1] * b.y + r[2] * b.z;
     r[7] = r[3] * b.x + r[4] * b.y + r[5] * b.z;
+    int nr = 8;
+    if (s->tau_scale > OR_R(0.0)) {
+        /* the latest corrected rate stands for the interval (the low-pass spans seconds, the interval ~10 ms) */
+        const orient_real wv[3] = {e->last_w.x, e->last_w.y, e->last_w.z};
+        for (int j = 0; j < 2; j++) {
+            orient_real rm = 0;
+            for (int i = 0; i < 3; i++) {
+                for (int l = 0; l < 3; l++) {
+                    orient_real v = r[3 * j + i] * wv[l];
+                    r[8 + 9 * j + 3 * i + l] = v;
+                    rm += v * e->gm[3 * i + l];
+                }
+            }
+            r[26 + j] = rm;
+        }
+        nr = 28;
+    }
     orient_real k = gain(T, s->tau_acc);
     if (!e->bm_init) {
-        for (int i = 0; i < 8; i++) {
-            e->bm_lp1[i] = e->bm_lp[i] = r[i];
+        for (int i = 0; i < 28; i++) {
+            e->bm_lp1[i] = e->bm_lp[i] = i < nr ? r[i] : OR_R(0.0);
         }
         e->bm_init = true;
     }
-    for (int i = 0; i < 8; i++) { /* the accelerometer's cascade, so that both sides see the same lag */
+    for (int i = 0; i < nr; i++) { /* the accelerometer's cascade, so that both sides see the same lag */
         e->bm_lp1[i] += k * (r[i] - e->bm_lp1[i]);
         e->bm_lp[i] += k * (e->bm_lp1[i] - e->bm_lp[i]);
     }
@@ -307,8 +358,19 @@ static void motion_bias_update(orient_ahrs *e, orient_quat c, orient_real dt)
     }
     const orient_real *L = e->bm_lp;
     orient_real lim = s->bias_clip;
-    orient_real ex = clampr(-cx / T + L[6] - (L[0] * b.x + L[1] * b.y + L[2] * b.z), lim);
-    orient_real ey = clampr(-cy / T + L[7] - (L[3] * b.x + L[4] * b.y + L[5] * b.z), lim);
+    orient_real ex = -cx / T + L[6] - (L[0] * b.x + L[1] * b.y + L[2] * b.z);
+    orient_real ey = -cy / T + L[7] - (L[3] * b.x + L[4] * b.y + L[5] * b.z);
+    if (nr == 28) { /* remove what the current M explains: - LP(R M w) + LP(R (x) w) M */
+        orient_real sx = 0, sy = 0;
+        for (int i = 0; i < 9; i++) {
+            sx += L[8 + i] * e->gm[i];
+            sy += L[17 + i] * e->gm[i];
+        }
+        ex += sx - L[26];
+        ey += sy - L[27];
+    }
+    ex = clampr(ex, lim);
+    ey = clampr(ey, lim);
     /* gain scaled down while the disagreement is large and erratic (translation: the corrections follow the
      * low-passed linear acceleration, not the gyro) - a scalar stand-in for a Kalman gain with measured noise */
     orient_real e2 = (ex * ex + ey * ey) / 2;
@@ -318,6 +380,21 @@ static void motion_bias_update(orient_ahrs *e, orient_quat c, orient_real dt)
     e->bias.x = clampr(b.x + mu * (L[0] * ex + L[3] * ey), lim);
     e->bias.y = clampr(b.y + mu * (L[1] * ex + L[4] * ey), lim);
     e->bias.z = clampr(b.z + mu * (L[2] * ex + L[5] * ey), lim);
+    if (nr == 28) {
+        orient_real pw = 0; /* power of one row's regressor: |R_j|^2 |w|^2 = |w|^2 (averaged over the two rows) */
+        for (int i = 8; i < 26; i++) {
+            pw += L[i] * L[i];
+        }
+        pw /= 2;
+        /* ... and held back while the bias itself is still poorly known (a bias error would be taken for a scale
+         * error): weighted by rb^2 / (rb^2 + bias variance), rb^2 being the variance the motion loop settles at */
+        orient_real rb2 = s->acc_dir_noise * s->acc_dir_noise / (s->tau_acc * s->tau_acc);
+        orient_real ms = T / s->tau_scale * n0 / (n0 + e->bm_var) / (pw + s->scale_min_rate * s->scale_min_rate) *
+                         rb2 / (rb2 + e->bias_var);
+        for (int i = 0; i < 9; i++) {
+            e->gm[i] = clampr(e->gm[i] - ms * (L[8 + i] * ex + L[17 + i] * ey), i % 4 ? s->cross_clip : s->scale_clip);
+        }
+    }
     orient_real rb = s->acc_dir_noise / s->tau_acc;
     e->bias_var += mu * (rb * rb - e->bias_var);
 }
@@ -654,10 +731,10 @@ uint32_t orient_ahrs_update(orient_ahrs *ahrs, double t, orient_vec3 gyr, const 
     bool first = !e->have_t;
     e->have_t = true;
 
+    e->last_w = corrected_rate(e, gyr);
     if (e->mode == ORIENT_MODE_GYRO) {
-        e->last_w = orient_vec3_sub(gyr, e->bias);
         if (!first && !gap) {
-            integrate(e, orient_vec3_sub(gyr, e->bias), dt);
+            integrate(e, e->last_w, dt);
         }
         if (!e->initialized) {
             e->initialized = true; /* identity, or what set_quat gave */
@@ -666,11 +743,10 @@ uint32_t orient_ahrs_update(orient_ahrs *ahrs, double t, orient_vec3 gyr, const 
         return e->flags;
     }
 
-    e->last_w = orient_vec3_sub(gyr, e->bias);
     if (!first) {
         rest_update(e, gyr, acc, dt);
         if (!gap) {
-            integrate(e, orient_vec3_sub(gyr, e->bias), dt);
+            integrate(e, e->last_w, dt);
             orient_real q = s->gyr_noise * s->gyr_noise * dt + e->bias_var * dt * dt;
             e->var_incl += q;
             e->var_head += q;
@@ -713,6 +789,13 @@ orient_quat orient_ahrs_quat(const orient_ahrs *ahrs)
 orient_vec3 orient_ahrs_bias(const orient_ahrs *ahrs)
 {
     return ahrs->bias;
+}
+
+void orient_ahrs_gyro_correction(const orient_ahrs *ahrs, orient_real m[9])
+{
+    for (int i = 0; i < 9; i++) {
+        m[i] = ahrs->gm[i];
+    }
 }
 
 void orient_ahrs_uncertainty(const orient_ahrs *ahrs, orient_real *incl_std, orient_real *heading_std)

@@ -42,6 +42,12 @@ typedef struct {
     orient_real bias_motion_noise; /* rad/s; disagreement level at which the in-motion bias gain is halved */
     orient_real tau_bias_var;  /* s; averaging time of that disagreement */
     orient_real tau_bias_mag;  /* s; time constant of the vertical bias loop (from heading corrections); 0 = off */
+    /* in-motion gyro scale-factor and cross-axis estimation, in the in-motion bias loop; tau_scale 0 = off */
+    orient_real tau_scale;     /* s; time constant of that loop (normalized: at rates well above scale_min_rate) */
+    orient_real scale_clip;    /* the diagonal (scale-factor) elements of the correction matrix are clipped to +-this */
+    orient_real cross_clip;    /* the off-diagonal (cross-axis) elements to +-this; 0 = scale factors only */
+    orient_real scale_min_rate; /* rad/s; rate whose squared size is added to the normalization (slow motion
+                                 * excites scale errors little, so it teaches little) */
     /* rest detection */
     orient_real rest_tau;      /* s; low-pass of gyro and acc for rest detection */
     orient_real rest_th_gyr;   /* rad/s; deviation of the gyro from its low-pass below this counts as still */
@@ -88,8 +94,9 @@ typedef struct {
     orient_vec3 prev_dtheta;   /* previous rotation increment (coning correction) */
     /* accelerometer in frame I, low-pass filtered */
     orient_vec3 acc_lp1, acc_lp; /* first and second stage */
-    /* in-motion bias: low-passed rows x, y of R and R b_est (two stages), summed corrections */
-    orient_real bm_lp1[8], bm_lp[8];
+    /* in-motion bias: low-passed rows x, y of R and R b_est (two stages), summed corrections; then the scale
+     * loop's regressors: rows x, y of R (x) w (R_ia w_b for a = 0..2, b = 0..2) and R M w */
+    orient_real bm_lp1[28], bm_lp[28];
     orient_real bm_c[2], bm_dt;
     orient_real bm_var;        /* low-passed squared disagreement */
     int bm_count;
@@ -101,6 +108,7 @@ typedef struct {
     bool rest_init, rest;
     /* bias */
     orient_vec3 bias;
+    orient_real gm[9];         /* gyro correction matrix (row-major): the rate used is u + M u, u = gyr - bias */
     orient_real bias_var;      /* rad^2/s^2, variance of each bias component (uncertainty output) */
     /* magnetometer */
     orient_real mag_n;         /* samples used for the heading (1/n gain at start), capped */
