@@ -53,10 +53,4 @@ if(_s STREQUAL "PUBLIC")
   endif()
 endif()
 message(STATUS "orient_linux: data-ready API: ${_gpiod_api} (0 = timer only; ORIENT_GPIOD_API=${ORIENT_GPIOD_API})")
-
-# Tests of the port itself (emulated i2c-dev adapter over the simulated IMUs, timer data-ready): test/*.c.
-if(ORIENT_BUILD_TESTS AND _s STREQUAL "PUBLIC")
-  add_executable(test_linux_port ${CMAKE_CURRENT_SOURCE_DIR}/test/test_linux_port.c)
-  target_link_libraries(test_linux_port PRIVATE orient_linux orient_sim orient_drivers orient_core)
-  add_test(NAME test_linux_port COMMAND test_linux_port)
-endif()
+# The port's own test (emulated i2c-dev adapter over the simulated IMUs, timer data-ready) is tests/c/test_linux_port.c.

@@ -10,8 +10,9 @@
  *   h: 6D earth -> 9D earth (ENU, magnetic north), the heading correction (rotation about +z only).
  * The accelerometer is low-pass filtered in frame I (first-order, time constant tau_acc), where gravity is
  * constant and non-gravity accelerations average out (velocity stays bounded); a is then set so that the
- * filtered vector points up. The gyro bias is learned at rest (filtered gyro) and in motion (from the
- * corrections the accelerometer and magnetometer keep having to apply).
+ * filtered vector points up. The gyro bias is learned at rest (filtered gyro, Kalman gain from the noise density)
+ * and in motion (from the corrections the accelerometer keeps having to apply); the same in-motion loop learns a
+ * correction matrix M for the gyro's scale-factor and cross-axis errors (the rate integrated is u + M u).
  * Everything is plain data of fixed size; no pointers, so a state can be copied.
  */
 #ifndef ORIENT_AHRS_STATE_H
