@@ -424,7 +424,8 @@ static void test_hard_iron(void)
 
 int main(void)
 {
-    CHECK_MSG(sizeof(orient_ahrs) <= 1024, "state is %u bytes", (unsigned)sizeof(orient_ahrs));
+    /* issue 4: at most 1 KiB in the default (float) build; a double build doubles most of it */
+    CHECK_MSG(sizeof(orient_ahrs) <= (ORIENT_DOUBLE ? 2048u : 1024u), "state is %u bytes", (unsigned)sizeof(orient_ahrs));
     test_constant_rate_exact();
     test_jitter_and_gap();
     test_bad_input();
