@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import fcntl
 import os
+import shutil
 import signal
 import struct
 import subprocess
@@ -468,8 +469,9 @@ def tiny_disk(tmp_path):
     """A 16 KiB tmpfs (root can mount one); else None (the /dev/full case below still runs)."""
     mnt = tmp_path / "tiny"
     mnt.mkdir()
-    r = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=16k", "tmpfs", str(mnt)], capture_output=True)
-    if r.returncode != 0:
+    r = (subprocess.run(["mount", "-t", "tmpfs", "-o", "size=16k", "tmpfs", str(mnt)], capture_output=True)
+         if shutil.which("mount") and os.geteuid() == 0 else None)
+    if r is None or r.returncode != 0:
         yield None
         return
     try:
