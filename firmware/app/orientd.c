@@ -232,7 +232,7 @@ static float f(orient_real x)
 
 static void emit_output(orientd *d, double t, const orient_imu_sample *cal)
 {
-    uint64_t ts = (uint64_t)llround(t * 1e6);
+    uint64_t ts = t > 0 ? (uint64_t)llround(t * 1e6) : 0u; /* timestamps on the wire are unsigned */
     orient_quat q = orient_ahrs_quat(&d->ahrs);
     if (d->opt.format == ORIENTD_FORMAT_TEXT) {
         char line[160];
@@ -529,6 +529,10 @@ static void read_imu(orientd *d, double t_last)
             t = t_last - (double)(total - 1 - k) * d->period;
         }
         if (spread) t = t_prev + (t_last - t_prev) * (double)(k + 1) / (double)total;
+        if (d->sim && t < d->tl0 - 1e-9) {
+            /* Before row 0: a copy of the held first row that the part sampled while starting up, not data. */
+            continue;
+        }
         if (d->sim && t > d->t_end + 1e-9) {
             /* Past the trace's last row the simulated part only repeats it: the data has ended. */
             d->trace_ended = true;

@@ -634,6 +634,19 @@ def test_trace_end_no_samples_past_it(noisy2):
         assert by_type(msgs, P.Status)[-1].samples == len(ori)
 
 
+def test_1khz_trace_starts_at_its_first_row(tmp):
+    """At 1 kHz the part's FIFO holds a sample taken while it started up (a copy of the held first row) before row
+    0: it is not data. The stream starts at the trace's first t (never a negative time wrapped to 2^64 us) and
+    carries exactly one sample per row, in time order."""
+    path = tmp / "random1k.csv"
+    _imusim(["generate", "random", "--rate", "1000", "--duration", "0.5", "--seed", "7", "-o", str(path)])
+    trace = read_trace(path)
+    _, msgs, _ = _stream_fast(path)
+    t = np.array([o.t for o in by_type(msgs, P.Orientation)])
+    assert len(t) == len(trace.t), (len(t), len(trace.t))
+    assert t[0] == pytest.approx(trace.t[0], abs=1e-6) and np.all(np.diff(t) > 0), t[:3]
+
+
 def test_realtime_timestamps_map_to_monotonic(tmp, trace3):
     """--realtime: a TEXT line gives CLOCK_MONOTONIC_us = timestamp_us + OFFSET, so a receiver's
     time.monotonic() minus the frame's time is the latency: small and never negative."""
