@@ -185,3 +185,21 @@ def test_large_file_reads_fast_enough(tmp_path):
     back = read_trace(p)
     print(f"read_trace: {n} rows in {time.perf_counter() - t0:.3f} s")
     assert len(back) == n
+
+
+def test_metadata_frame_and_repeated_rate_agree_with_the_c_reader(tmp_path):
+    """The Python and C trace readers make the same decision: a trace in another frame than ENU, or with two
+    different rate_hz values, is an error naming the line."""
+    from orient.trace import TraceError, read_trace
+    body = "t,gx,gy,gz,ax,ay,az\n0,0,0,0,0,0,9.8\n0.01,0,0,0,0,0,9.8\n"
+    ned = tmp_path / "ned.csv"
+    ned.write_text("# frame: NED\n" + body)
+    with pytest.raises(TraceError, match=r"ned.csv:1: .*frame"):
+        read_trace(ned)
+    twice = tmp_path / "twice.csv"
+    twice.write_text("# rate_hz: 100\n# rate_hz: abc\n" + body)
+    with pytest.raises(TraceError, match=r"twice.csv:2: .*rate_hz"):
+        read_trace(twice)
+    ok = tmp_path / "ok.csv"
+    ok.write_text("# frame: ENU\n# rate_hz: 100\n" + body)
+    assert len(read_trace(ok).t) == 2

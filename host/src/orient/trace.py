@@ -146,6 +146,9 @@ def _parse(text: str, name: str) -> Trace:
             key, value = body.split(":", 1)
             key = key.strip()
             if key:
+                if key == "rate_hz" and key in meta and value.strip() != meta[key]:
+                    raise TraceError(f"{name}:{i + 1}: metadata 'rate_hz' given twice with different values "
+                                     f"({meta[key]!r} on line {meta_line[key]}, {value.strip()!r} here)")
                 meta[key] = value.strip()
                 meta_line[key] = i + 1
         i += 1
@@ -180,6 +183,10 @@ def _parse(text: str, name: str) -> Trace:
             raise TraceError(f"{name}:{meta_line['rate_hz']}: metadata 'rate_hz: {meta['rate_hz']}' is not a "
                              "positive number")
         meta["rate_hz"] = meta["rate_hz"].split()[0]
+    if "frame" in meta and meta["frame"].split()[:1] != ["ENU"]:
+        # As the C reader (firmware/app/trace.c): traces are ENU (CONVENTIONS.md); another frame is not converted.
+        raise TraceError(f"{name}:{meta_line['frame']}: metadata frame: '{meta['frame']}' is not supported "
+                         "(traces are ENU, CONVENTIONS.md)")
 
     data = lines[i + 1:]
     first = i + 2  # line number of data[0]
