@@ -13,7 +13,7 @@ set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 cd "$root"
 
-port=""; baud=921600; duration=20; trace=""; out="out/demo"; live=5
+port=""; baud=921600; duration=30; trace=""; out="out/demo"; live=5
 while [ $# -gt 0 ]; do
   case "$1" in
     --port) port=$2; shift 2 ;;
@@ -40,8 +40,10 @@ if [ -z "$port" ]; then
   if [ -z "$trace" ]; then
     if [ -f "$broad" ]; then
       trace="$out/trace.csv"
-      echo "demo: importing BROAD trial $(basename "$broad") (Laidig et al. 2021, doi:10.3390/data6070072, CC BY 4.0)"
-      "$py/imusim" import broad "$broad" -o "$trace"
+      # The trial rests for its first 26.5 s: start 6.5 s before the motion (the estimator initializes and learns
+      # the gyro bias at rest) and keep enough for the log and the live plot.
+      echo "demo: importing BROAD trial $(basename "$broad") from t = 20 s (Laidig et al. 2021, doi:10.3390/data6070072, CC BY 4.0)"
+      "$py/imusim" import broad "$broad" --start 20 --end $((20 + duration + live + 10)) -o "$trace"
     else
       trace="$out/trace.csv"
       echo "demo: ../shared/datasets is absent; generating a handheld trace with exact truth (imusim, seed 1)"

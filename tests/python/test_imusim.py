@@ -312,6 +312,24 @@ def test_import_broad_round_trip(tmp_path):
 
 
 @needs_data
+def test_import_segment(tmp_path):
+    """--start/--end keep the samples of that time window, unchanged and in the recording's own t; a window with
+    no samples is a clear error."""
+    from imusim.importers import import_broad
+
+    full = import_broad(BROAD)
+    out = tmp_path / "seg.csv"
+    rc, _, err = _cli(["import", "broad", str(BROAD), "--start", "10", "--end", "12", "-o", str(out)])
+    assert rc == 0, err
+    seg = read_trace(out)
+    keep = (full.t >= 10) & (full.t <= 12)
+    np.testing.assert_allclose(seg.t, full.t[keep], atol=1e-12)
+    np.testing.assert_allclose(seg.gyr, full.gyr[keep], rtol=1e-8)
+    rc, _, err = _cli(["import", "broad", str(BROAD), "--start", "5000", "-o", str(tmp_path / "none.csv")])
+    assert rc != 0 and "only 0 samples" in err and "Traceback" not in err
+
+
+@needs_data
 def test_import_untruthed_recordings():
     from imusim.importers import import_fusion_csv, import_vqf_npz
 

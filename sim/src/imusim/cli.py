@@ -16,6 +16,7 @@ def _cmd_import(args: argparse.Namespace) -> int:
     from imusim.importers import import_file
 
     trace = import_file(args.kind, args.file)
+    trace = _segment(trace, args, args.file)
     _write(args.output, trace, exact=args.exact)
     print(f"imusim: wrote {len(trace)} samples to {_where(args.output)}", file=sys.stderr)
     return 0
@@ -75,8 +76,9 @@ def _read(path: str):
     return read_trace(sys.stdin if path == "-" else path)
 
 
-def _segment(trace, args: argparse.Namespace):
-    """The samples with start <= t <= end (--start/--end), e.g. the rest period of a longer recording."""
+def _segment(trace, args: argparse.Namespace, name: str):
+    """The samples with start <= t <= end (--start/--end, in the trace's own t), e.g. the rest period of a longer
+    recording or the moving part of a dataset trial."""
     from orient.trace import Trace
 
     lo = -float("inf") if args.start is None else args.start
@@ -85,7 +87,7 @@ def _segment(trace, args: argparse.Namespace):
     if keep.all():
         return trace
     if keep.sum() < 30:
-        raise CliError(f"{args.trace}: only {int(keep.sum())} samples between t = {lo:g} and {hi:g} s")
+        raise CliError(f"{name}: only {int(keep.sum())} samples between t = {lo:g} and {hi:g} s")
     pick = (lambda a: None if a is None else a[keep])  # noqa: E731
     return Trace(t=trace.t[keep], gyr=trace.gyr[keep], acc=trace.acc[keep], mag=pick(trace.mag),
                  quat=pick(trace.quat), moving=pick(trace.moving), meta=trace.meta)
@@ -94,7 +96,7 @@ def _segment(trace, args: argparse.Namespace):
 def _cmd_allan(args: argparse.Namespace) -> int:
     from imusim.allan import analyse_trace, format_table, plot_allan
 
-    trace = _segment(_read(args.trace), args)
+    trace = _segment(_read(args.trace), args, args.trace)
     try:
         res = analyse_trace(trace)
     except ValueError as e:
@@ -118,7 +120,7 @@ def _cmd_fit(args: argparse.Namespace) -> int:
 
     from imusim.fit import fit_preset
 
-    trace = _segment(_read(args.trace), args)
+    trace = _segment(_read(args.trace), args, args.trace)
     try:
         preset = fit_preset(trace, base=args.base, name=args.name or None)
     except ValueError as e:
@@ -186,6 +188,8 @@ def build_parser() -> argparse.ArgumentParser:
     pi.add_argument("file", help="dataset file")
     pi.add_argument("-o", "--output", required=True, help="trace CSV to write ('-' = stdout)")
     pi.add_argument("--exact", action="store_true", help="write every value round-trip exact (default 9 digits)")
+    pi.add_argument("--start", type=float, metavar="S", help="keep samples with t >= S (s)")
+    pi.add_argument("--end", type=float, metavar="S", help="keep samples with t <= S (s)")
     pi.set_defaults(func=_cmd_import)
 
     pa = sub.add_parser("allan", help="Allan deviation, noise density and bias instability of a trace at rest",
