@@ -7,21 +7,10 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "check.h"
 #include "command.h"
 #include "frame.h"
 
-static int failures;
-static int checks;
-#define CHECK(cond, ...)                                                                                       \
-    do {                                                                                                       \
-        checks++;                                                                                              \
-        if (!(cond)) {                                                                                         \
-            failures++;                                                                                        \
-            fprintf(stderr, "%s:%d: CHECK(%s) failed: ", __FILE__, __LINE__, #cond);                           \
-            fprintf(stderr, __VA_ARGS__);                                                                      \
-            fputc('\n', stderr);                                                                               \
-        }                                                                                                      \
-    } while (0)
 
 static uint32_t rng_state = 0x9E3779B9u;
 static uint32_t rnd(void)
@@ -97,14 +86,14 @@ static void expect_reject(orient_cmd_state *st, const char *what, uint8_t cmd, c
     uint32_t rej = st->rejected;
     orient_message m = mk(77, cmd, args, n);
     result r = run(st, &m, NULL);
-    CHECK(r.now && r.r.status == want_status, "%s: status %u want %u", what, r.r.status, want_status);
-    CHECK(r.r.cmd == cmd && r.r.cmd_seq == 77 && r.r.ndata == 0, "%s: reply header", what);
-    CHECK(r.act == 0, "%s: actions 0x%x on a rejected command", what, r.act);
-    CHECK(cfg_equal(&before, &st->cfg), "%s: a rejected command changed the configuration", what);
-    CHECK(st->rejected == rej + (want_status == ORIENT_REPLY_BAD_ARGUMENT ||
+    CHECK_MSG(r.now && r.r.status == want_status, "%s: status %u want %u", what, r.r.status, want_status);
+    CHECK_MSG(r.r.cmd == cmd && r.r.cmd_seq == 77 && r.r.ndata == 0, "%s: reply header", what);
+    CHECK_MSG(r.act == 0, "%s: actions 0x%x on a rejected command", what, r.act);
+    CHECK_MSG(cfg_equal(&before, &st->cfg), "%s: a rejected command changed the configuration", what);
+    CHECK_MSG(st->rejected == rej + (want_status == ORIENT_REPLY_BAD_ARGUMENT ||
                                  want_status == ORIENT_REPLY_UNKNOWN_COMMAND),
           "%s: cmd_rejected not counted", what);
-    CHECK(!st->calibrating, "%s: calibration started", what);
+    CHECK_MSG(!st->calibrating, "%s: calibration started", what);
 }
 
 static void test_each_command(void)
@@ -115,21 +104,21 @@ static void test_each_command(void)
     orient_message m;
 
     orient_cmd_init(&st, 1000.0f, "mpu9250", FW);
-    CHECK(!st.cfg.streaming && st.cfg.mode == 1 && st.cfg.content == 0 && !st.cfg.samples &&
+    CHECK_MSG(!st.cfg.streaming && st.cfg.mode == 1 && st.cfg.content == 0 && !st.cfg.samples &&
               st.cfg.status_period_ms == 1000 && st.cfg.mount_q[0] == 1.0f && st.cfg.calib[1].matrix[4] == 1.0f,
           "defaults");
 
     /* START / STOP */
     m = mk(1, ORIENT_CMD_START, NULL, 0);
     r = run(&st, &m, NULL);
-    CHECK(r.now && r.r.status == 0 && r.r.cmd == 1 && r.r.cmd_seq == 1 && st.cfg.streaming &&
+    CHECK_MSG(r.now && r.r.status == 0 && r.r.cmd == 1 && r.r.cmd_seq == 1 && st.cfg.streaming &&
               r.act == ORIENT_ACT_STREAMING,
           "START");
     r = run(&st, &m, NULL);
-    CHECK(r.r.status == 0 && st.cfg.streaming && r.act == 0, "START twice is OK and idempotent");
+    CHECK_MSG(r.r.status == 0 && st.cfg.streaming && r.act == 0, "START twice is OK and idempotent");
     m = mk(2, ORIENT_CMD_STOP, NULL, 0);
     r = run(&st, &m, NULL);
-    CHECK(r.r.status == 0 && !st.cfg.streaming && r.act == ORIENT_ACT_STREAMING, "STOP");
+    CHECK_MSG(r.r.status == 0 && !st.cfg.streaming && r.act == ORIENT_ACT_STREAMING, "STOP");
     expect_reject(&st, "START with args", ORIENT_CMD_START, "x", 1, ORIENT_REPLY_BAD_ARGUMENT);
     expect_reject(&st, "STOP with args", ORIENT_CMD_STOP, "xy", 2, ORIENT_REPLY_BAD_ARGUMENT);
 
@@ -137,13 +126,13 @@ static void test_each_command(void)
     put_f(a, 300.0f);
     m = mk(3, ORIENT_CMD_SET_RATE, a, 4);
     r = run(&st, &m, NULL);
-    CHECK(r.r.status == 0 && r.r.ndata == 4 && fabsf(get_f(r.r.data) - 1000.0f / 3.0f) < 1e-3f &&
+    CHECK_MSG(r.r.status == 0 && r.r.ndata == 4 && fabsf(get_f(r.r.data) - 1000.0f / 3.0f) < 1e-3f &&
               fabsf(st.cfg.rate_hz - 1000.0f / 3.0f) < 1e-3f && (r.act & ORIENT_ACT_RATE),
           "SET_RATE 300 -> 333.3 (got %g)", (double)get_f(r.r.data));
     put_f(a, 1000.0f);
     m = mk(4, ORIENT_CMD_SET_RATE, a, 4);
     r = run(&st, &m, NULL);
-    CHECK(r.r.status == 0 && st.cfg.rate_hz == 1000.0f, "SET_RATE at the sensor rate");
+    CHECK_MSG(r.r.status == 0 && st.cfg.rate_hz == 1000.0f, "SET_RATE at the sensor rate");
     {
         const float bad[] = {0.0f, -1.0f, 1000.5f, NAN, INFINITY, -INFINITY, 1e30f};
         for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
@@ -153,7 +142,7 @@ static void test_each_command(void)
         expect_reject(&st, "SET_RATE short", ORIENT_CMD_SET_RATE, a, 3, ORIENT_REPLY_BAD_ARGUMENT);
         expect_reject(&st, "SET_RATE long", ORIENT_CMD_SET_RATE, a, 5, ORIENT_REPLY_BAD_ARGUMENT);
     }
-    CHECK(orient_cmd_decimation(1000.0f, 1e-9f) == 1000000u && orient_cmd_decimation(1000.0f, 2000.0f) == 1 &&
+    CHECK_MSG(orient_cmd_decimation(1000.0f, 1e-9f) == 1000000u && orient_cmd_decimation(1000.0f, 2000.0f) == 1 &&
               orient_cmd_decimation(0.0f, 5.0f) == 1 && orient_cmd_decimation(1000.0f, 100.0f) == 10,
           "decimation bounds");
 
@@ -164,7 +153,7 @@ static void test_each_command(void)
     a[3] = 0x01; /* 500 ms */
     m = mk(5, ORIENT_CMD_SET_CONTENT, a, 4);
     r = run(&st, &m, NULL);
-    CHECK(r.r.status == 0 && st.cfg.content == 7 && st.cfg.samples && st.cfg.status_period_ms == 500 &&
+    CHECK_MSG(r.r.status == 0 && st.cfg.content == 7 && st.cfg.samples && st.cfg.status_period_ms == 500 &&
               r.act == ORIENT_ACT_CONTENT,
           "SET_CONTENT");
     a[0] = 8;
@@ -177,10 +166,10 @@ static void test_each_command(void)
     /* RESET_ORIENTATION / ZERO_HEADING: actions only. */
     m = mk(6, ORIENT_CMD_RESET_ORIENTATION, NULL, 0);
     r = run(&st, &m, NULL);
-    CHECK(r.r.status == 0 && r.act == ORIENT_ACT_RESET_ORIENTATION, "RESET_ORIENTATION");
+    CHECK_MSG(r.r.status == 0 && r.act == ORIENT_ACT_RESET_ORIENTATION, "RESET_ORIENTATION");
     m = mk(7, ORIENT_CMD_ZERO_HEADING, NULL, 0);
     r = run(&st, &m, NULL);
-    CHECK(r.r.status == 0 && r.act == ORIENT_ACT_ZERO_HEADING, "ZERO_HEADING");
+    CHECK_MSG(r.r.status == 0 && r.act == ORIENT_ACT_ZERO_HEADING, "ZERO_HEADING");
     expect_reject(&st, "RESET_ORIENTATION with args", ORIENT_CMD_RESET_ORIENTATION, a, 1,
                   ORIENT_REPLY_BAD_ARGUMENT);
     expect_reject(&st, "ZERO_HEADING with args", ORIENT_CMD_ZERO_HEADING, a, 4, ORIENT_REPLY_BAD_ARGUMENT);
@@ -194,7 +183,7 @@ static void test_each_command(void)
         {
             double n = 0;
             for (int i = 0; i < 4; i++) n += (double)st.cfg.mount_q[i] * (double)st.cfg.mount_q[i];
-            CHECK(r.r.status == 0 && r.act == ORIENT_ACT_MOUNTING && fabs(n - 1.0) < 1e-6 &&
+            CHECK_MSG(r.r.status == 0 && r.act == ORIENT_ACT_MOUNTING && fabs(n - 1.0) < 1e-6 &&
                       st.cfg.mount_q[3] > 0.7f,
                   "SET_MOUNTING");
         }
@@ -216,7 +205,7 @@ static void test_each_command(void)
         for (int i = 0; i < 9; i++) put_f(a + 13 + 4 * i, mat[i]);
         m = mk(9, ORIENT_CMD_SET_CALIBRATION, a, 49);
         r = run(&st, &m, NULL);
-        CHECK(r.r.status == 0 && r.act == ORIENT_ACT_CALIBRATION &&
+        CHECK_MSG(r.r.status == 0 && r.act == ORIENT_ACT_CALIBRATION &&
                   memcmp(st.cfg.calib[1].offset, off, sizeof off) == 0 &&
                   memcmp(st.cfg.calib[1].matrix, mat, sizeof mat) == 0 && st.cfg.calib[0].offset[0] == 0.0f,
               "SET_CALIBRATION acc");
@@ -238,7 +227,7 @@ static void test_each_command(void)
     /* GET_VERSION */
     m = mk(10, ORIENT_CMD_GET_VERSION, NULL, 0);
     r = run(&st, &m, NULL);
-    CHECK(r.r.status == 0 && r.r.ndata == 20 && r.r.data[0] == ORIENT_PROTOCOL_VERSION && r.r.data[1] == 0 &&
+    CHECK_MSG(r.r.status == 0 && r.r.ndata == 20 && r.r.data[0] == ORIENT_PROTOCOL_VERSION && r.r.data[1] == 0 &&
               r.r.data[2] == 1 && memcmp(r.r.data + 4, "mpu9250\0\0\0\0\0\0\0\0\0", 16) == 0,
           "GET_VERSION");
     expect_reject(&st, "GET_VERSION with args", ORIENT_CMD_GET_VERSION, a, 1, ORIENT_REPLY_BAD_ARGUMENT);
@@ -247,13 +236,13 @@ static void test_each_command(void)
     a[0] = 2;
     m = mk(11, ORIENT_CMD_SET_MODE, a, 1);
     r = run(&st, &m, NULL);
-    CHECK(r.r.status == 0 && st.cfg.mode == 2 && r.act == ORIENT_ACT_MODE, "SET_MODE 9d");
+    CHECK_MSG(r.r.status == 0 && st.cfg.mode == 2 && r.act == ORIENT_ACT_MODE, "SET_MODE 9d");
     a[0] = 3;
     expect_reject(&st, "SET_MODE 3", ORIENT_CMD_SET_MODE, a, 1, ORIENT_REPLY_BAD_ARGUMENT);
     expect_reject(&st, "SET_MODE no arg", ORIENT_CMD_SET_MODE, a, 0, ORIENT_REPLY_BAD_ARGUMENT);
     m = mk(12, ORIENT_CMD_GET_CONFIG, NULL, 0);
     r = run(&st, &m, NULL);
-    CHECK(r.r.status == 0 && r.r.ndata == 28 && r.r.data[0] == 2 && r.r.data[1] == 7 && r.r.data[2] == 1 &&
+    CHECK_MSG(r.r.status == 0 && r.r.ndata == 28 && r.r.data[0] == 2 && r.r.data[1] == 7 && r.r.data[2] == 1 &&
               r.r.data[3] == 0 && get_f(r.r.data + 4) == 1000.0f && get_f(r.r.data + 8) == 1000.0f &&
               get_f(r.r.data + 12) == st.cfg.mount_q[0] && get_f(r.r.data + 24) == st.cfg.mount_q[3],
           "GET_CONFIG");
@@ -274,10 +263,10 @@ static void test_each_command(void)
         r = run(&st, &m, &s);
         sm.h.type = ORIENT_MSG_STATUS;
         sm.u.status = s;
-        CHECK(orient_body_encode(&sm, body, &len) == 0, "status encode");
-        CHECK(r.r.status == 0 && r.r.ndata == 48 && memcmp(r.r.data, body, 48) == 0, "GET_STATUS");
+        CHECK_MSG(orient_body_encode(&sm, body, &len) == 0, "status encode");
+        CHECK_MSG(r.r.status == 0 && r.r.ndata == 48 && memcmp(r.r.data, body, 48) == 0, "GET_STATUS");
         r = run(&st, &m, NULL);
-        CHECK(r.r.status == ORIENT_REPLY_FAILED && r.r.ndata == 0, "GET_STATUS without status FAILS");
+        CHECK_MSG(r.r.status == ORIENT_REPLY_FAILED && r.r.ndata == 0, "GET_STATUS without status FAILS");
     }
 
     /* Unknown commands. */
@@ -311,20 +300,20 @@ static void test_calibration(void)
     put_f(a, 1.0f);
     m = mk(500, ORIENT_CMD_CALIBRATE_GYRO, a, 4);
     r = run(&st, &m, NULL);
-    CHECK(!r.now && st.calibrating, "CALIBRATE_GYRO starts without an immediate reply");
+    CHECK_MSG(!r.now && st.calibrating, "CALIBRATE_GYRO starts without an immediate reply");
     {
         /* While calibrating: state-changing commands are BUSY, queries answer. */
         orient_device_config before = st.cfg;
         orient_message q = mk(501, ORIENT_CMD_START, NULL, 0);
         result b = run(&st, &q, NULL);
-        CHECK(b.now && b.r.status == ORIENT_REPLY_BUSY && cfg_equal(&before, &st.cfg) && b.act == 0,
+        CHECK_MSG(b.now && b.r.status == ORIENT_REPLY_BUSY && cfg_equal(&before, &st.cfg) && b.act == 0,
               "BUSY during calibration");
         q = mk(502, ORIENT_CMD_GET_CONFIG, NULL, 0);
         b = run(&st, &q, NULL);
-        CHECK(b.r.status == ORIENT_REPLY_OK, "GET_CONFIG during calibration");
+        CHECK_MSG(b.r.status == ORIENT_REPLY_OK, "GET_CONFIG during calibration");
         q = mk(503, ORIENT_CMD_CALIBRATE_GYRO, a, 4);
         b = run(&st, &q, NULL);
-        CHECK(b.now && b.r.status == ORIENT_REPLY_BUSY, "second CALIBRATE_GYRO is BUSY");
+        CHECK_MSG(b.now && b.r.status == ORIENT_REPLY_BUSY, "second CALIBRATE_GYRO is BUSY");
     }
     for (int i = 0; i < 400; i++) {
         const float noise = (float)((int)(rnd() % 2001) - 1000) * 1e-6f; /* +-1 mrad/s */
@@ -335,14 +324,14 @@ static void test_calibration(void)
             break;
         }
     }
-    CHECK(done_at == 200, "calibration of 1 s at 200 Hz ended at sample %d", done_at);
-    CHECK(rep.cmd == ORIENT_CMD_CALIBRATE_GYRO && rep.cmd_seq == 500 && rep.status == ORIENT_REPLY_OK &&
+    CHECK_MSG(done_at == 200, "calibration of 1 s at 200 Hz ended at sample %d", done_at);
+    CHECK_MSG(rep.cmd == ORIENT_CMD_CALIBRATE_GYRO && rep.cmd_seq == 500 && rep.status == ORIENT_REPLY_OK &&
               rep.ndata == 12 && act == ORIENT_ACT_CALIBRATION,
           "calibration reply");
-    CHECK(fabsf(get_f(rep.data) - 0.01f) < 2e-4f && fabsf(get_f(rep.data + 4) + 0.02f) < 2e-4f &&
+    CHECK_MSG(fabsf(get_f(rep.data) - 0.01f) < 2e-4f && fabsf(get_f(rep.data + 4) + 0.02f) < 2e-4f &&
               fabsf(get_f(rep.data + 8) - 0.005f) < 1e-6f,
           "bias %g %g %g", (double)get_f(rep.data), (double)get_f(rep.data + 4), (double)get_f(rep.data + 8));
-    CHECK(fabsf(st.cfg.calib[0].offset[0] - 0.01f) < 2e-4f && !st.calibrating, "gyro offset set");
+    CHECK_MSG(fabsf(st.cfg.calib[0].offset[0] - 0.01f) < 2e-4f && !st.calibrating, "gyro offset set");
 
     /* Moving: FAILED, offset unchanged. */
     {
@@ -354,7 +343,7 @@ static void test_calibration(void)
             const float g[3] = {0.5f * sinf((float)i * 0.1f), 0.0f, 0.0f};
             done = orient_cmd_cal_sample(&st, 20.0 + i * 0.005, g, NULL, &rep, &act);
         }
-        CHECK(done && rep.status == ORIENT_REPLY_FAILED && rep.cmd_seq == 600 && rep.ndata == 0 && act == 0 &&
+        CHECK_MSG(done && rep.status == ORIENT_REPLY_FAILED && rep.cmd_seq == 600 && rep.ndata == 0 && act == 0 &&
                   st.cfg.calib[0].offset[0] == before,
               "calibration while moving fails and changes nothing");
     }
@@ -372,7 +361,7 @@ static void test_calibration(void)
             const float acc[3] = {0.0f, 9.81f * sinf(th), 9.81f * cosf(th)};
             done = orient_cmd_cal_sample(&st, 30.0 + i * 0.005, g, acc, &rep, &act);
         }
-        CHECK(done && rep.status == ORIENT_REPLY_FAILED && rep.cmd_seq == 610 && act == 0 &&
+        CHECK_MSG(done && rep.status == ORIENT_REPLY_FAILED && rep.cmd_seq == 610 && act == 0 &&
                   st.cfg.calib[0].offset[0] == before,
               "slow tilting rotation fails (status %d)", rep.status);
         /* A turn about the vertical (10 deg/s): only the magnetometer sees it. */
@@ -386,7 +375,7 @@ static void test_calibration(void)
             const float mag[3] = {20.0f * sinf(th), 20.0f * cosf(th), -45.0f};
             done = orient_cmd_cal_sample_mag(&st, 40.0 + i * 0.005, g, acc, i % 2 ? mag : NULL, &rep, &act);
         }
-        CHECK(done && rep.status == ORIENT_REPLY_FAILED && rep.cmd_seq == 611, "slow turn about the vertical fails");
+        CHECK_MSG(done && rep.status == ORIENT_REPLY_FAILED && rep.cmd_seq == 611, "slow turn about the vertical fails");
         /* At rest with realistic noise (acc +-0.05 m/s^2, field +-0.5 uT): OK, with the field checked too. */
         done = false;
         m = mk(612, ORIENT_CMD_CALIBRATE_GYRO, a, 4);
@@ -398,7 +387,7 @@ static void test_calibration(void)
             const float mag[3] = {0.5f * n2, 20.0f + 0.5f * n1, -45.0f};
             done = orient_cmd_cal_sample_mag(&st, 50.0 + i * 0.005, g, acc, i % 2 ? mag : NULL, &rep, &act);
         }
-        CHECK(done && rep.status == ORIENT_REPLY_OK && rep.cmd_seq == 612, "noisy rest passes (status %d)", rep.status);
+        CHECK_MSG(done && rep.status == ORIENT_REPLY_OK && rep.cmd_seq == 612, "noisy rest passes (status %d)", rep.status);
     }
     /* Non-finite samples are skipped; too few samples fail; abort replies FAILED. */
     {
@@ -406,21 +395,21 @@ static void test_calibration(void)
         const float g[3] = {0, 0, 0};
         m = mk(700, ORIENT_CMD_CALIBRATE_GYRO, a, 4);
         (void)run(&st, &m, NULL);
-        CHECK(!orient_cmd_cal_sample(&st, 1.0, bad, NULL, &rep, &act) && st.cal_n == 0, "NaN sample skipped");
-        CHECK(!orient_cmd_cal_sample(&st, 1.0, g, NULL, &rep, &act), "first sample");
+        CHECK_MSG(!orient_cmd_cal_sample(&st, 1.0, bad, NULL, &rep, &act) && st.cal_n == 0, "NaN sample skipped");
+        CHECK_MSG(!orient_cmd_cal_sample(&st, 1.0, g, NULL, &rep, &act), "first sample");
         for (int k = 0; k < 8; k++) {
-            CHECK(!orient_cmd_cal_sample(&st, 2.5 + k, g, NULL, &rep, &act), "ended before 10 samples (%d)", k);
+            CHECK_MSG(!orient_cmd_cal_sample(&st, 2.5 + k, g, NULL, &rep, &act), "ended before 10 samples (%d)", k);
         }
-        CHECK(orient_cmd_cal_sample(&st, 11.0, g, NULL, &rep, &act) && rep.status == ORIENT_REPLY_OK &&
+        CHECK_MSG(orient_cmd_cal_sample(&st, 11.0, g, NULL, &rep, &act) && rep.status == ORIENT_REPLY_OK &&
                   rep.cmd_seq == 700,
               "a window at a low rate ends at the 10th sample");
         m = mk(701, ORIENT_CMD_CALIBRATE_GYRO, a, 4);
         (void)run(&st, &m, NULL);
-        CHECK(orient_cmd_cal_abort(&st, &rep) && rep.status == ORIENT_REPLY_FAILED && rep.cmd_seq == 701 &&
+        CHECK_MSG(orient_cmd_cal_abort(&st, &rep) && rep.status == ORIENT_REPLY_FAILED && rep.cmd_seq == 701 &&
                   !st.calibrating,
               "abort");
-        CHECK(!orient_cmd_cal_abort(&st, &rep), "abort when idle");
-        CHECK(!orient_cmd_cal_sample(&st, 3.0, g, NULL, &rep, &act), "sample when idle");
+        CHECK_MSG(!orient_cmd_cal_abort(&st, &rep), "abort when idle");
+        CHECK_MSG(!orient_cmd_cal_sample(&st, 3.0, g, NULL, &rep, &act), "sample when idle");
     }
 }
 
@@ -431,20 +420,20 @@ static void test_frame_accounting(void)
     orient_cmd_init(&st, 100.0f, NULL, NULL);
     memset(&m, 0, sizeof m);
     m.h.type = ORIENT_MSG_COMMAND;
-    CHECK(orient_cmd_accept_frame(&st, ORIENT_FRAME_OK, &m), "COMMAND accepted");
-    CHECK(!orient_cmd_accept_frame(&st, ORIENT_FRAME_NONE, &m) && st.crc_errors == 0 && st.rejected == 0,
+    CHECK_MSG(orient_cmd_accept_frame(&st, ORIENT_FRAME_OK, &m), "COMMAND accepted");
+    CHECK_MSG(!orient_cmd_accept_frame(&st, ORIENT_FRAME_NONE, &m) && st.crc_errors == 0 && st.rejected == 0,
           "no frame");
-    CHECK(!orient_cmd_accept_frame(&st, ORIENT_FRAME_BAD_CRC, &m) && st.crc_errors == 1, "bad crc");
-    CHECK(!orient_cmd_accept_frame(&st, ORIENT_FRAME_BAD_COBS, &m) && st.crc_errors == 2, "bad cobs");
-    CHECK(!orient_cmd_accept_frame(&st, ORIENT_FRAME_BAD_VERSION, &m) && st.rejected == 1, "bad version");
-    CHECK(!orient_cmd_accept_frame(&st, ORIENT_FRAME_OVERSIZE, &m) && st.rejected == 2, "oversize");
+    CHECK_MSG(!orient_cmd_accept_frame(&st, ORIENT_FRAME_BAD_CRC, &m) && st.crc_errors == 1, "bad crc");
+    CHECK_MSG(!orient_cmd_accept_frame(&st, ORIENT_FRAME_BAD_COBS, &m) && st.crc_errors == 2, "bad cobs");
+    CHECK_MSG(!orient_cmd_accept_frame(&st, ORIENT_FRAME_BAD_VERSION, &m) && st.rejected == 1, "bad version");
+    CHECK_MSG(!orient_cmd_accept_frame(&st, ORIENT_FRAME_OVERSIZE, &m) && st.rejected == 2, "oversize");
     m.h.type = ORIENT_MSG_ORIENTATION;
-    CHECK(!orient_cmd_accept_frame(&st, ORIENT_FRAME_OK, &m) && st.rejected == 3, "non-command message");
+    CHECK_MSG(!orient_cmd_accept_frame(&st, ORIENT_FRAME_OK, &m) && st.rejected == 3, "non-command message");
     {
         /* Handling a non-COMMAND message directly is answered, never acted on. */
         orient_device_config before = st.cfg;
         result r = run(&st, &m, NULL);
-        CHECK(r.now && r.r.status == ORIENT_REPLY_UNKNOWN_COMMAND && cfg_equal(&before, &st.cfg), "non-command");
+        CHECK_MSG(r.now && r.r.status == ORIENT_REPLY_UNKNOWN_COMMAND && cfg_equal(&before, &st.cfg), "non-command");
     }
 }
 
@@ -481,7 +470,7 @@ static void test_random_commands(void)
         m = mk((uint16_t)it, cmd, args, n);
         r = run(&st, &m, &status);
         if (!r.now) {
-            CHECK(cmd == ORIENT_CMD_CALIBRATE_GYRO && st.calibrating && !was_cal, "only CALIBRATE_GYRO defers");
+            CHECK_MSG(cmd == ORIENT_CMD_CALIBRATE_GYRO && st.calibrating && !was_cal, "only CALIBRATE_GYRO defers");
             ncal++;
             /* Finish it with a few samples so that the fuzz keeps reaching the other commands. */
             for (int k = 0; k < 30; k++) {
@@ -489,14 +478,14 @@ static void test_random_commands(void)
                 orient_msg_reply rep;
                 uint32_t act;
                 if (orient_cmd_cal_sample(&st, 3.0 * k, g, g, &rep, &act)) { /* 3 s apart: any window <= 60 s ends */
-                    CHECK(rep.cmd_seq == (uint16_t)it && rep.status == ORIENT_REPLY_OK, "cal reply");
+                    CHECK_MSG(rep.cmd_seq == (uint16_t)it && rep.status == ORIENT_REPLY_OK, "cal reply");
                     break;
                 }
             }
-            CHECK(!st.calibrating, "calibration did not end");
+            CHECK_MSG(!st.calibrating, "calibration did not end");
             continue;
         }
-        CHECK(r.r.cmd == cmd && r.r.cmd_seq == (uint16_t)it, "reply names the command");
+        CHECK_MSG(r.r.cmd == cmd && r.r.cmd_seq == (uint16_t)it, "reply names the command");
         switch (r.r.status) {
         case ORIENT_REPLY_OK: nok++; break;
         case ORIENT_REPLY_BAD_ARGUMENT: nbad++; break;
@@ -505,7 +494,7 @@ static void test_random_commands(void)
         default: break;
         }
         if (r.r.status != ORIENT_REPLY_OK) {
-            CHECK(cfg_equal(&before, &st.cfg) && r.act == 0 && r.r.ndata == 0, "rejected command %u changed state",
+            CHECK_MSG(cfg_equal(&before, &st.cfg) && r.act == 0 && r.r.ndata == 0, "rejected command %u changed state",
                   cmd);
         }
         {
@@ -518,14 +507,14 @@ static void test_random_commands(void)
             rm.h.seq = 1;
             rm.h.timestamp_us = 2;
             rm.u.reply = r.r;
-            CHECK(orient_frame_encode(&rm, fr, sizeof fr, &len) == 0, "reply does not encode");
+            CHECK_MSG(orient_frame_encode(&rm, fr, sizeof fr, &len) == 0, "reply does not encode");
         }
         /* The configuration always stays valid. */
-        CHECK(st.cfg.mode <= 2 && (st.cfg.content & ~7u) == 0 && st.cfg.rate_hz > 0.0f &&
+        CHECK_MSG(st.cfg.mode <= 2 && (st.cfg.content & ~7u) == 0 && st.cfg.rate_hz > 0.0f &&
                   st.cfg.rate_hz <= st.cfg.sensor_rate_hz,
               "configuration became invalid");
     }
-    CHECK(nok > 1000 && nbad > 1000 && nunknown > 1000 && ncal > 10, "fuzz coverage: ok %d bad %d unknown %d cal %d",
+    CHECK_MSG(nok > 1000 && nbad > 1000 && nunknown > 1000 && ncal > 10, "fuzz coverage: ok %d bad %d unknown %d cal %d",
           nok, nbad, nunknown, ncal);
     (void)nbusy;
 }
@@ -551,12 +540,12 @@ static void test_random_bytes(void)
             handled++;
         }
     }
-    CHECK(st.crc_errors + st.rejected + handled ==
+    CHECK_MSG(st.crc_errors + st.rejected + handled ==
               d.stats.ok + d.stats.bad_cobs + d.stats.bad_crc + d.stats.bad_version + d.stats.unknown_type +
                   d.stats.bad_length + d.stats.oversize,
           "every frame accounted");
-    CHECK(st.crc_errors > 1000, "random bytes gave %u CRC/COBS errors", st.crc_errors);
-    CHECK(handled == 0 && !st.cfg.streaming && st.cfg.mode == 1, "random bytes were taken for a command");
+    CHECK_MSG(st.crc_errors > 1000, "random bytes gave %u CRC/COBS errors", st.crc_errors);
+    CHECK_MSG(handled == 0 && !st.cfg.streaming && st.cfg.mode == 1, "random bytes were taken for a command");
 }
 
 /* Host encodes COMMAND -> bytes -> device decoder -> handler -> REPLY frame -> host decoder. */
@@ -573,28 +562,28 @@ static void test_end_to_end(void)
     orient_decoder_init(&host);
     put_f(a, 100.0f);
     cmd = mk(4242, ORIENT_CMD_SET_RATE, a, 4);
-    CHECK(orient_frame_encode(&cmd, fr, sizeof fr, &len) == 0, "encode command");
+    CHECK_MSG(orient_frame_encode(&cmd, fr, sizeof fr, &len) == 0, "encode command");
     for (size_t i = 0; i < len; i++) {
         if (orient_cmd_accept_frame(&st, orient_decoder_push(&dev, fr[i], &got), &got)) have = true;
     }
-    CHECK(have, "device did not receive the command");
+    CHECK_MSG(have, "device did not receive the command");
     if (!have) return;
     {
         orient_msg_reply rep;
         uint32_t act;
-        CHECK(orient_cmd_handle(&st, &got, NULL, &rep, &act), "reply");
+        CHECK_MSG(orient_cmd_handle(&st, &got, NULL, &rep, &act), "reply");
         reply_msg.h.version = ORIENT_PROTOCOL_VERSION;
         reply_msg.h.type = ORIENT_MSG_REPLY;
         reply_msg.h.seq = 9;
         reply_msg.h.timestamp_us = 1000;
         reply_msg.u.reply = rep;
     }
-    CHECK(orient_frame_encode(&reply_msg, fr, sizeof fr, &len) == 0, "encode reply");
+    CHECK_MSG(orient_frame_encode(&reply_msg, fr, sizeof fr, &len) == 0, "encode reply");
     have = false;
     for (size_t i = 0; i < len; i++) {
         if (orient_decoder_push(&host, fr[i], &got) == ORIENT_FRAME_OK) have = true;
     }
-    CHECK(have && got.h.type == ORIENT_MSG_REPLY && got.u.reply.cmd_seq == 4242 && got.u.reply.status == 0 &&
+    CHECK_MSG(have && got.h.type == ORIENT_MSG_REPLY && got.u.reply.cmd_seq == 4242 && got.u.reply.status == 0 &&
               got.u.reply.ndata == 4 && get_f(got.u.reply.data) == 100.0f,
           "reply round trip");
 }
@@ -612,6 +601,5 @@ int main(void)
     test_random_commands();
     test_random_bytes();
     test_end_to_end();
-    printf("test_command: %d checks, %d failures\n", checks, failures);
-    return failures ? 1 : 0;
+    return check_report("test_command");
 }

@@ -14,6 +14,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "check.h"
 #include "clock.h"
 #include "gpio.h"
 #include "i2c.h"
@@ -21,17 +22,6 @@
 #include "orient/error.h"
 #include "simimu.h"
 
-static int failures, checks;
-#define CHECK(cond, ...)                                                                                       \
-    do {                                                                                                       \
-        checks++;                                                                                              \
-        if (!(cond)) {                                                                                         \
-            failures++;                                                                                        \
-            fprintf(stderr, "%s:%d: CHECK(%s) failed: ", __FILE__, __LINE__, #cond);                           \
-            fprintf(stderr, __VA_ARGS__);                                                                      \
-            fputc('\n', stderr);                                                                               \
-        }                                                                                                      \
-    } while (0)
 
 /* ------------------------------------------------------------------------------------------ fake adapter */
 static struct {
@@ -136,13 +126,13 @@ static void read_through_port(const char *what, unsigned long funcs, bool force_
     size_t n = 0, total = 0;
     int rc;
 
-    CHECK(sim != NULL, "%s: simimu_create", what);
+    CHECK_MSG(sim != NULL, "%s: simimu_create", what);
     if (!sim) return;
     memset(&fake, 0, sizeof fake);
     fake.bus = simimu_bus(sim);
     fake.funcs = funcs;
-    CHECK(orient_i2c_open(&i2c, "/dev/null", force_smbus) == ORIENT_OK, "%s: open: %s", what, i2c.error);
-    CHECK(i2c.smbus == (force_smbus || !(funcs & I2C_FUNC_I2C)), "%s: smbus %d", what, i2c.smbus);
+    CHECK_MSG(orient_i2c_open(&i2c, "/dev/null", force_smbus) == ORIENT_OK, "%s: open: %s", what, i2c.error);
+    CHECK_MSG(i2c.smbus == (force_smbus || !(funcs & I2C_FUNC_I2C)), "%s: smbus %d", what, i2c.smbus);
     bus = orient_i2c_bus(&i2c);
     bus.delay_us = sim_delay;
     cfg.odr_hz = 500;
@@ -150,31 +140,31 @@ static void read_through_port(const char *what, unsigned long funcs, bool force_
     cfg.use_mag = true;
     cfg.max_burst = max_burst;
     rc = orient_imu_open(&imu, ORIENT_IMU_MPU9250, &bus, simimu_addr(sim), &cfg);
-    CHECK(rc == ORIENT_OK, "%s: imu open: %s (%s)", what, orient_strerror(rc), i2c.error);
+    CHECK_MSG(rc == ORIENT_OK, "%s: imu open: %s (%s)", what, orient_strerror(rc), i2c.error);
     if (rc == ORIENT_OK) {
         for (int k = 0; k < 20; k++) {
             simimu_advance(sim, simimu_time(sim) + 0.01);
             rc = orient_imu_read(&imu, s, 64, &n);
-            CHECK(rc == ORIENT_OK, "%s: read: %s (%s)", what, orient_strerror(rc), i2c.error);
+            CHECK_MSG(rc == ORIENT_OK, "%s: read: %s (%s)", what, orient_strerror(rc), i2c.error);
             for (size_t i = 0; i < n; i++) {
-                CHECK(fabsf((float)s[i].gyr.x - 0.1f) < 2e-3f && fabsf((float)s[i].gyr.y + 0.2f) < 2e-3f &&
+                CHECK_MSG(fabsf((float)s[i].gyr.x - 0.1f) < 2e-3f && fabsf((float)s[i].gyr.y + 0.2f) < 2e-3f &&
                           fabsf((float)s[i].acc.z - 9.80665f) < 0.01f,
                       "%s: sample %g %g %g", what, (double)s[i].gyr.x, (double)s[i].gyr.y, (double)s[i].acc.z);
             }
             total += n;
         }
         /* 0.2 s at 500 Hz; with use_fifo=false one sample per read. */
-        CHECK(use_fifo ? (total >= 90 && total <= 101) : total == 20, "%s: %zu samples", what, total);
+        CHECK_MSG(use_fifo ? (total >= 90 && total <= 101) : total == 20, "%s: %zu samples", what, total);
         orient_imu_close(&imu);
     }
     if (force_smbus || !(funcs & I2C_FUNC_I2C)) {
-        CHECK(fake.rdwr == 0 && fake.smbus > 0, "%s: SMBus path not used (rdwr %u smbus %u)", what, fake.rdwr,
+        CHECK_MSG(fake.rdwr == 0 && fake.smbus > 0, "%s: SMBus path not used (rdwr %u smbus %u)", what, fake.rdwr,
               fake.smbus);
-        CHECK(fake.max_read <= I2C_SMBUS_BLOCK_MAX, "%s: an SMBus read of %u bytes", what, fake.max_read);
+        CHECK_MSG(fake.max_read <= I2C_SMBUS_BLOCK_MAX, "%s: an SMBus read of %u bytes", what, fake.max_read);
     } else {
-        CHECK(fake.rdwr > 0 && fake.smbus == 0, "%s: I2C_RDWR path not used", what);
+        CHECK_MSG(fake.rdwr > 0 && fake.smbus == 0, "%s: I2C_RDWR path not used", what);
     }
-    CHECK(i2c.errors == 0, "%s: %u errors (%s)", what, i2c.errors, i2c.error);
+    CHECK_MSG(i2c.errors == 0, "%s: %u errors (%s)", what, i2c.errors, i2c.error);
     orient_i2c_close(&i2c);
     simimu_destroy(sim);
 }
@@ -201,10 +191,10 @@ static void test_i2c_errors(void)
     int rc;
 
     /* Real ioctl on something that is not an adapter; a path that does not exist. */
-    CHECK(orient_i2c_open(&i2c, "/dev/null", false) == ORIENT_EIO && strstr(i2c.error, "I2C_FUNCS") &&
+    CHECK_MSG(orient_i2c_open(&i2c, "/dev/null", false) == ORIENT_EIO && strstr(i2c.error, "I2C_FUNCS") &&
               strstr(i2c.error, "/dev/null"),
           "not an adapter: %s", i2c.error);
-    CHECK(orient_i2c_open(&i2c, "/nonexistent/i2c-3", false) == ORIENT_EIO &&
+    CHECK_MSG(orient_i2c_open(&i2c, "/nonexistent/i2c-3", false) == ORIENT_EIO &&
               strstr(i2c.error, "No such file or directory"),
           "missing: %s", i2c.error);
     if (!sim) return;
@@ -212,31 +202,31 @@ static void test_i2c_errors(void)
     memset(&fake, 0, sizeof fake);
     fake.bus = simimu_bus(sim);
     fake.funcs = I2C_FUNC_SMBUS_QUICK; /* neither I2C nor byte-data */
-    CHECK(orient_i2c_open(&i2c, "/dev/null", false) == ORIENT_ENOTSUP && strstr(i2c.error, "neither"),
+    CHECK_MSG(orient_i2c_open(&i2c, "/dev/null", false) == ORIENT_ENOTSUP && strstr(i2c.error, "neither"),
           "useless adapter: %s", i2c.error);
     fake.funcs = I2C_FUNC_I2C;
-    CHECK(orient_i2c_open(&i2c, "/dev/null", false) == ORIENT_OK, "open");
+    CHECK_MSG(orient_i2c_open(&i2c, "/dev/null", false) == ORIENT_OK, "open");
     bus = orient_i2c_bus(&i2c);
     /* Two NACKs: the retries get through. */
     simimu_inject(sim, SIMIMU_FAULT_NACK, 2);
     rc = bus.read_reg(bus.handle, 0x68, 0x75, v, 1); /* WHO_AM_I */
-    CHECK(rc == ORIENT_OK && v[0] == 0x71 && i2c.retries == 2 && i2c.errors == 0, "NACK x2: rc %d who 0x%02x "
+    CHECK_MSG(rc == ORIENT_OK && v[0] == 0x71 && i2c.retries == 2 && i2c.errors == 0, "NACK x2: rc %d who 0x%02x "
           "retries %u", rc, v[0], i2c.retries);
     /* NACK until cleared: bounded retries, then a clear error with the errno text. */
     simimu_inject(sim, SIMIMU_FAULT_NACK, 0);
     rc = bus.read_reg(bus.handle, 0x68, 0x3B, v, 14);
-    CHECK(rc == ORIENT_EBUS && i2c.errors == 1 && i2c.retries == 2 + ORIENT_I2C_RETRIES &&
+    CHECK_MSG(rc == ORIENT_EBUS && i2c.errors == 1 && i2c.retries == 2 + ORIENT_I2C_RETRIES &&
               strstr(i2c.error, "addr 0x68 reg 0x3b: read: Remote I/O error"),
           "persistent NACK: rc %d errors %u retries %u '%s'", rc, i2c.errors, i2c.retries, i2c.error);
     rc = bus.write_reg(bus.handle, 0x68, 0x6B, v, 1);
-    CHECK(rc == ORIENT_EBUS && strstr(i2c.error, "reg 0x6b: write: Remote I/O error"), "write: %s", i2c.error);
+    CHECK_MSG(rc == ORIENT_EBUS && strstr(i2c.error, "reg 0x6b: write: Remote I/O error"), "write: %s", i2c.error);
     simimu_clear_faults(sim);
-    CHECK(bus.read_reg(bus.handle, 0x68, 0x75, v, 1) == ORIENT_OK && v[0] == 0x71, "after clearing");
+    CHECK_MSG(bus.read_reg(bus.handle, 0x68, 0x75, v, 1) == ORIENT_OK && v[0] == 0x71, "after clearing");
     /* Out-of-range requests are refused before any transfer. */
-    CHECK(bus.read_reg(bus.handle, 0x80, 0x00, v, 1) == ORIENT_EINVAL, "address 0x80");
-    CHECK(bus.read_reg(bus.handle, 0x68, 0x00, v, 0) == ORIENT_EINVAL, "zero length");
+    CHECK_MSG(bus.read_reg(bus.handle, 0x80, 0x00, v, 1) == ORIENT_EINVAL, "address 0x80");
+    CHECK_MSG(bus.read_reg(bus.handle, 0x68, 0x00, v, 0) == ORIENT_EINVAL, "zero length");
     orient_i2c_close(&i2c);
-    CHECK(bus.read_reg(bus.handle, 0x68, 0x75, v, 1) == ORIENT_EINVAL, "closed port");
+    CHECK_MSG(bus.read_reg(bus.handle, 0x68, 0x75, v, 1) == ORIENT_EINVAL, "closed port");
     orient_i2c_set_ioctl(NULL);
     simimu_destroy(sim);
 }
@@ -247,32 +237,32 @@ static void test_timer(void)
     uint64_t ts = 0, prev = 0;
     int got = 0;
     struct timespec nap = {0, 30000000};
-    CHECK(orient_drdy_open_timer(&d, 0.0) == ORIENT_EINVAL && d.error[0], "rate 0");
-    CHECK(orient_drdy_open_timer(&d, 1000.0) == ORIENT_OK, "open: %s", d.error);
+    CHECK_MSG(orient_drdy_open_timer(&d, 0.0) == ORIENT_EINVAL && d.error[0], "rate 0");
+    CHECK_MSG(orient_drdy_open_timer(&d, 1000.0) == ORIENT_OK, "open: %s", d.error);
     for (int i = 0; i < 200 && got < 5; i++) {
         int n = orient_drdy_wait(&d, 100, &ts);
-        CHECK(n >= 0, "wait: %s", d.error);
+        CHECK_MSG(n >= 0, "wait: %s", d.error);
         if (n > 0) {
             /* Tick times lie on the grid t0 + k * 1 ms. */
-            CHECK((ts - d.t0_ns) % 1000000u == 0, "tick off the grid");
-            CHECK(ts > prev, "tick times increase");
+            CHECK_MSG((ts - d.t0_ns) % 1000000u == 0, "tick off the grid");
+            CHECK_MSG(ts > prev, "tick times increase");
             prev = ts;
             got++;
         }
     }
-    CHECK(got == 5, "5 ticks, got %d", got);
+    CHECK_MSG(got == 5, "5 ticks, got %d", got);
     /* Not reading for 30 ms: the expirations in between are overruns, counted as missed. */
     nanosleep(&nap, NULL);
     {
         uint64_t before = d.missed;
-        CHECK(orient_drdy_read(&d, &ts) == 1 && d.missed - before >= 20 && d.missed - before <= 40,
+        CHECK_MSG(orient_drdy_read(&d, &ts) == 1 && d.missed - before >= 20 && d.missed - before <= 40,
               "overruns: %llu", (unsigned long long)(d.missed - before));
-        CHECK(ts <= orient_clock_ns() && orient_clock_ns() - ts < 5000000u, "latest tick is recent");
+        CHECK_MSG(ts <= orient_clock_ns() && orient_clock_ns() - ts < 5000000u, "latest tick is recent");
     }
     orient_drdy_close(&d);
     orient_drdy_close(&d); /* twice is harmless */
-    CHECK(orient_drdy_read(&d, &ts) == ORIENT_ESTATE, "read after close");
-    CHECK(orient_drdy_open_gpio(&d, "/nonexistent/gpiochip9", 3, 100.0, false) != ORIENT_OK && d.error[0],
+    CHECK_MSG(orient_drdy_read(&d, &ts) == ORIENT_ESTATE, "read after close");
+    CHECK_MSG(orient_drdy_open_gpio(&d, "/nonexistent/gpiochip9", 3, 100.0, false) != ORIENT_OK && d.error[0],
           "missing chip");
     printf("test_linux_port: data-ready API %s; missing chip: %s\n", orient_drdy_api(), d.error);
 }
@@ -282,6 +272,5 @@ int main(void)
     test_i2c_paths();
     test_i2c_errors();
     test_timer();
-    printf("test_linux_port: %d checks, %d failures\n", checks, failures);
-    return failures ? 1 : 0;
+    return check_report("test_linux_port");
 }

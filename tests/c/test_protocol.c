@@ -7,23 +7,12 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "check.h"
 #include "cobs.h"
 #include "crc32.h"
 #include "frame.h"
 #include "orient/error.h"
 
-static int failures;
-static int checks;
-#define CHECK(cond, ...)                                                                                       \
-    do {                                                                                                       \
-        checks++;                                                                                              \
-        if (!(cond)) {                                                                                         \
-            failures++;                                                                                        \
-            fprintf(stderr, "%s:%d: CHECK(%s) failed: ", __FILE__, __LINE__, #cond);                           \
-            fprintf(stderr, __VA_ARGS__);                                                                      \
-            fputc('\n', stderr);                                                                               \
-        }                                                                                                      \
-    } while (0)
 
 /* Deterministic PRNG (xorshift32) so that every run tests the same bytes. */
 static uint32_t rng_state = 0x2545F491u;
@@ -45,7 +34,7 @@ static FILE *open_vectors(const char *name)
     FILE *fp;
     snprintf(path, sizeof path, "%s/tests/vectors/protocol/%s", ORIENT_SOURCE_DIR, name);
     fp = fopen(path, "r");
-    CHECK(fp != NULL, "cannot open %s", path);
+    CHECK_MSG(fp != NULL, "cannot open %s", path);
     return fp;
 }
 
@@ -97,7 +86,7 @@ static const char *field(const char *fields, const char *key)
 static unsigned long long field_u(const char *fields, const char *key)
 {
     const char *v = field(fields, key);
-    CHECK(v != NULL, "field %s missing in '%s'", key, fields);
+    CHECK_MSG(v != NULL, "field %s missing in '%s'", key, fields);
     return v ? strtoull(v, NULL, 10) : 0;
 }
 
@@ -112,12 +101,12 @@ static uint32_t bits(float f)
 static void check_floats(const char *name, const char *fields, const char *key, const float *got, int k)
 {
     const char *v = field(fields, key);
-    CHECK(v != NULL, "%s: field %s missing", name, key);
+    CHECK_MSG(v != NULL, "%s: field %s missing", name, key);
     if (!v) return;
     for (int i = 0; i < k; i++) {
         char *end;
         float want = (float)strtod(v, &end);
-        CHECK(bits(want) == bits(got[i]), "%s: %s[%d] = %.9g, want %.9g", name, key, i, (double)got[i],
+        CHECK_MSG(bits(want) == bits(got[i]), "%s: %s[%d] = %.9g, want %.9g", name, key, i, (double)got[i],
               (double)want);
         v = end + (*end == ',');
     }
@@ -129,8 +118,8 @@ static void check_bytes_field(const char *name, const char *fields, const char *
     uint8_t want[512];
     const char *v = field(fields, key);
     long wn = v ? parse_hex(v, want, sizeof want) : -1;
-    CHECK(wn >= 0, "%s: field %s missing or bad", name, key);
-    CHECK((size_t)wn == n && memcmp(want, got, n) == 0, "%s: %s differs (%ld vs %zu bytes)", name, key, wn, n);
+    CHECK_MSG(wn >= 0, "%s: field %s missing or bad", name, key);
+    CHECK_MSG((size_t)wn == n && memcmp(want, got, n) == 0, "%s: %s differs (%ld vs %zu bytes)", name, key, wn, n);
 }
 
 /* ------------------------------------------------------------------------------------------ cobs.txt */
@@ -148,58 +137,58 @@ static void test_cobs_vectors(void)
         if (strcmp(kind, "cobs") == 0 && np == 2) {
             long rn = parse_hex(parts[0], raw, sizeof raw), en = parse_hex(parts[1], enc, sizeof enc);
             size_t len;
-            CHECK(rn >= 0 && en > 0, "%s: bad hex", name);
-            CHECK(orient_cobs_encode(raw, (size_t)rn, out, sizeof out, &len) == ORIENT_OK, "%s: encode", name);
-            CHECK(len == (size_t)en && memcmp(out, enc, len) == 0, "%s: encoded differs", name);
-            CHECK(len <= ORIENT_COBS_MAX_ENCODED((size_t)rn), "%s: over the encoded bound", name);
+            CHECK_MSG(rn >= 0 && en > 0, "%s: bad hex", name);
+            CHECK_MSG(orient_cobs_encode(raw, (size_t)rn, out, sizeof out, &len) == ORIENT_OK, "%s: encode", name);
+            CHECK_MSG(len == (size_t)en && memcmp(out, enc, len) == 0, "%s: encoded differs", name);
+            CHECK_MSG(len <= ORIENT_COBS_MAX_ENCODED((size_t)rn), "%s: over the encoded bound", name);
             /* Exactly enough room works; one byte less is refused, never overrun. */
-            CHECK(orient_cobs_encode(raw, (size_t)rn, out, (size_t)en, &len) == ORIENT_OK, "%s: exact cap", name);
-            CHECK(orient_cobs_encode(raw, (size_t)rn, out, (size_t)en - 1, &len) == ORIENT_ERANGE,
+            CHECK_MSG(orient_cobs_encode(raw, (size_t)rn, out, (size_t)en, &len) == ORIENT_OK, "%s: exact cap", name);
+            CHECK_MSG(orient_cobs_encode(raw, (size_t)rn, out, (size_t)en - 1, &len) == ORIENT_ERANGE,
                   "%s: short cap accepted", name);
-            CHECK(orient_cobs_decode(enc, (size_t)en, out, sizeof out, &len) == ORIENT_OK, "%s: decode", name);
-            CHECK(len == (size_t)rn && memcmp(out, raw, len) == 0, "%s: decoded differs", name);
+            CHECK_MSG(orient_cobs_decode(enc, (size_t)en, out, sizeof out, &len) == ORIENT_OK, "%s: decode", name);
+            CHECK_MSG(len == (size_t)rn && memcmp(out, raw, len) == 0, "%s: decoded differs", name);
             if (rn > 0) {
-                CHECK(orient_cobs_decode(enc, (size_t)en, out, (size_t)rn - 1, &len) == ORIENT_ERANGE,
+                CHECK_MSG(orient_cobs_decode(enc, (size_t)en, out, (size_t)rn - 1, &len) == ORIENT_ERANGE,
                       "%s: decode short cap accepted", name);
             }
             memcpy(out, enc, (size_t)en); /* in place */
-            CHECK(orient_cobs_decode(out, (size_t)en, out, sizeof out, &len) == ORIENT_OK &&
+            CHECK_MSG(orient_cobs_decode(out, (size_t)en, out, sizeof out, &len) == ORIENT_OK &&
                       len == (size_t)rn && memcmp(out, raw, len) == 0,
                   "%s: in-place decode", name);
             ncobs++;
         } else if (strcmp(kind, "cobs_bad") == 0 && np == 1) {
             long en = parse_hex(parts[0], enc, sizeof enc);
             size_t len;
-            CHECK(en > 0, "%s: bad hex", name);
-            CHECK(orient_cobs_decode(enc, (size_t)en, out, sizeof out, &len) == ORIENT_EINVAL,
+            CHECK_MSG(en > 0, "%s: bad hex", name);
+            CHECK_MSG(orient_cobs_decode(enc, (size_t)en, out, sizeof out, &len) == ORIENT_EINVAL,
                   "%s: invalid COBS accepted", name);
             nbad++;
         } else if (strcmp(kind, "crc32") == 0 && np == 2) {
             long n = parse_hex(parts[0], raw, sizeof raw);
             uint32_t want = (uint32_t)strtoul(parts[1], NULL, 16);
-            CHECK(n >= 0, "%s: bad hex", name);
-            CHECK(orient_crc32(0, raw, (size_t)n) == want, "%s: crc %08x want %08x", name,
+            CHECK_MSG(n >= 0, "%s: bad hex", name);
+            CHECK_MSG(orient_crc32(0, raw, (size_t)n) == want, "%s: crc %08x want %08x", name,
                   orient_crc32(0, raw, (size_t)n), want);
             /* Running CRC over two pieces equals the CRC of the whole. */
             size_t cut = (size_t)n / 3;
-            CHECK(orient_crc32(orient_crc32(0, raw, cut), raw + cut, (size_t)n - cut) == want, "%s: split crc",
+            CHECK_MSG(orient_crc32(orient_crc32(0, raw, cut), raw + cut, (size_t)n - cut) == want, "%s: split crc",
                   name);
             ncrc++;
         } else {
-            CHECK(0, "cobs.txt: unknown line kind '%s'", kind);
+            CHECK_MSG(0, "cobs.txt: unknown line kind '%s'", kind);
         }
     }
     fclose(fp);
-    CHECK(ncobs >= 20 && nbad >= 4 && ncrc >= 5, "too few cases: %d %d %d", ncobs, nbad, ncrc);
+    CHECK_MSG(ncobs >= 20 && nbad >= 4 && ncrc >= 5, "too few cases: %d %d %d", ncobs, nbad, ncrc);
     /* Empty input decodes to nothing: no frame. */
     {
         size_t len;
-        CHECK(orient_cobs_decode(enc, 0, out, sizeof out, &len) == ORIENT_EINVAL, "empty decode accepted");
+        CHECK_MSG(orient_cobs_decode(enc, 0, out, sizeof out, &len) == ORIENT_EINVAL, "empty decode accepted");
         /* The non-canonical trailing 0x01 after a 254-byte block is accepted too. */
         enc[0] = 0xFF;
         for (int i = 1; i <= 254; i++) enc[i] = (uint8_t)i;
         enc[255] = 0x01;
-        CHECK(orient_cobs_decode(enc, 256, out, sizeof out, &len) == ORIENT_OK && len == 254 && out[253] == 254,
+        CHECK_MSG(orient_cobs_decode(enc, 256, out, sizeof out, &len) == ORIENT_OK && len == 254 && out[253] == 254,
               "non-canonical trailing 0x01 rejected");
     }
 }
@@ -220,20 +209,20 @@ static const char *type_name(uint8_t t)
 
 static void check_fields(const char *name, const orient_message *m, const char *f)
 {
-    CHECK(m->h.version == field_u(f, "version"), "%s: version", name);
-    CHECK(m->h.type == field_u(f, "type"), "%s: type", name);
-    CHECK(m->h.seq == field_u(f, "seq"), "%s: seq %u", name, m->h.seq);
-    CHECK(m->h.timestamp_us == field_u(f, "ts"), "%s: ts", name);
+    CHECK_MSG(m->h.version == field_u(f, "version"), "%s: version", name);
+    CHECK_MSG(m->h.type == field_u(f, "type"), "%s: type", name);
+    CHECK_MSG(m->h.seq == field_u(f, "seq"), "%s: seq %u", name, m->h.seq);
+    CHECK_MSG(m->h.timestamp_us == field_u(f, "ts"), "%s: ts", name);
     switch (m->h.type) {
     case ORIENT_MSG_ORIENTATION: {
         const orient_msg_orientation *o = &m->u.orientation;
-        CHECK(o->content == field_u(f, "content"), "%s: content", name);
-        CHECK(o->mode == field_u(f, "mode"), "%s: mode", name);
-        CHECK(o->flags == field_u(f, "flags"), "%s: flags", name);
+        CHECK_MSG(o->content == field_u(f, "content"), "%s: content", name);
+        CHECK_MSG(o->mode == field_u(f, "mode"), "%s: mode", name);
+        CHECK_MSG(o->flags == field_u(f, "flags"), "%s: flags", name);
         check_floats(name, f, "q", o->q, 4);
-        CHECK(!(o->content & ORIENT_OUT_EULER) == !field(f, "euler"), "%s: euler presence", name);
-        CHECK(!(o->content & ORIENT_OUT_BIAS) == !field(f, "bias"), "%s: bias presence", name);
-        CHECK(!(o->content & ORIENT_OUT_STD) == !field(f, "std"), "%s: std presence", name);
+        CHECK_MSG(!(o->content & ORIENT_OUT_EULER) == !field(f, "euler"), "%s: euler presence", name);
+        CHECK_MSG(!(o->content & ORIENT_OUT_BIAS) == !field(f, "bias"), "%s: bias presence", name);
+        CHECK_MSG(!(o->content & ORIENT_OUT_STD) == !field(f, "std"), "%s: std presence", name);
         if (o->content & ORIENT_OUT_EULER) check_floats(name, f, "euler", o->euler, 3);
         if (o->content & ORIENT_OUT_BIAS) check_floats(name, f, "bias", o->bias, 3);
         if (o->content & ORIENT_OUT_STD) check_floats(name, f, "std", o->std, 2);
@@ -241,10 +230,10 @@ static void check_fields(const char *name, const orient_message *m, const char *
     }
     case ORIENT_MSG_SAMPLE: {
         const orient_msg_sample *s = &m->u.sample;
-        CHECK(s->content == field_u(f, "content"), "%s: content", name);
-        CHECK(!(s->content & ORIENT_SAMPLE_GYRO) == !field(f, "gyr"), "%s: gyr presence", name);
-        CHECK(!(s->content & ORIENT_SAMPLE_ACC) == !field(f, "acc"), "%s: acc presence", name);
-        CHECK(!(s->content & ORIENT_SAMPLE_MAG) == !field(f, "mag"), "%s: mag presence", name);
+        CHECK_MSG(s->content == field_u(f, "content"), "%s: content", name);
+        CHECK_MSG(!(s->content & ORIENT_SAMPLE_GYRO) == !field(f, "gyr"), "%s: gyr presence", name);
+        CHECK_MSG(!(s->content & ORIENT_SAMPLE_ACC) == !field(f, "acc"), "%s: acc presence", name);
+        CHECK_MSG(!(s->content & ORIENT_SAMPLE_MAG) == !field(f, "mag"), "%s: mag presence", name);
         if (s->content & ORIENT_SAMPLE_GYRO) check_floats(name, f, "gyr", s->gyr, 3);
         if (s->content & ORIENT_SAMPLE_ACC) check_floats(name, f, "acc", s->acc, 3);
         if (s->content & ORIENT_SAMPLE_MAG) check_floats(name, f, "mag", s->mag, 3);
@@ -252,44 +241,44 @@ static void check_fields(const char *name, const orient_message *m, const char *
     }
     case ORIENT_MSG_STATUS: {
         const orient_msg_status *s = &m->u.status;
-        CHECK(s->uptime_ms == field_u(f, "uptime_ms"), "%s: uptime_ms", name);
+        CHECK_MSG(s->uptime_ms == field_u(f, "uptime_ms"), "%s: uptime_ms", name);
         check_floats(name, f, "sample_rate_hz", &s->sample_rate_hz, 1);
         check_floats(name, f, "output_rate_hz", &s->output_rate_hz, 1);
-        CHECK(s->samples == field_u(f, "samples"), "%s: samples", name);
-        CHECK(s->dropped_samples == field_u(f, "dropped_samples"), "%s: dropped_samples", name);
-        CHECK(s->missed_interrupts == field_u(f, "missed_interrupts"), "%s: missed_interrupts", name);
-        CHECK(s->tx_dropped_frames == field_u(f, "tx_dropped_frames"), "%s: tx_dropped_frames", name);
-        CHECK(s->cmd_crc_errors == field_u(f, "cmd_crc_errors"), "%s: cmd_crc_errors", name);
-        CHECK(s->cmd_rejected == field_u(f, "cmd_rejected"), "%s: cmd_rejected", name);
-        CHECK(s->bus_errors == field_u(f, "bus_errors"), "%s: bus_errors", name);
-        CHECK(s->est_flags == field_u(f, "est_flags"), "%s: est_flags", name);
-        CHECK(s->mode == field_u(f, "mode"), "%s: mode", name);
-        CHECK(s->streaming == field_u(f, "streaming"), "%s: streaming", name);
+        CHECK_MSG(s->samples == field_u(f, "samples"), "%s: samples", name);
+        CHECK_MSG(s->dropped_samples == field_u(f, "dropped_samples"), "%s: dropped_samples", name);
+        CHECK_MSG(s->missed_interrupts == field_u(f, "missed_interrupts"), "%s: missed_interrupts", name);
+        CHECK_MSG(s->tx_dropped_frames == field_u(f, "tx_dropped_frames"), "%s: tx_dropped_frames", name);
+        CHECK_MSG(s->cmd_crc_errors == field_u(f, "cmd_crc_errors"), "%s: cmd_crc_errors", name);
+        CHECK_MSG(s->cmd_rejected == field_u(f, "cmd_rejected"), "%s: cmd_rejected", name);
+        CHECK_MSG(s->bus_errors == field_u(f, "bus_errors"), "%s: bus_errors", name);
+        CHECK_MSG(s->est_flags == field_u(f, "est_flags"), "%s: est_flags", name);
+        CHECK_MSG(s->mode == field_u(f, "mode"), "%s: mode", name);
+        CHECK_MSG(s->streaming == field_u(f, "streaming"), "%s: streaming", name);
         {
             unsigned a, b, c;
             const char *v = field(f, "fw_version");
-            CHECK(v && sscanf(v, "%u,%u,%u", &a, &b, &c) == 3 && a == s->fw_version[0] &&
+            CHECK_MSG(v && sscanf(v, "%u,%u,%u", &a, &b, &c) == 3 && a == s->fw_version[0] &&
                       b == s->fw_version[1] && c == s->fw_version[2],
                   "%s: fw_version", name);
         }
         break;
     }
     case ORIENT_MSG_COMMAND:
-        CHECK(m->u.command.cmd == field_u(f, "cmd"), "%s: cmd", name);
+        CHECK_MSG(m->u.command.cmd == field_u(f, "cmd"), "%s: cmd", name);
         check_bytes_field(name, f, "args", m->u.command.args, m->u.command.nargs);
         break;
     case ORIENT_MSG_REPLY:
-        CHECK(m->u.reply.cmd == field_u(f, "cmd"), "%s: cmd", name);
-        CHECK(m->u.reply.status == field_u(f, "status"), "%s: status", name);
-        CHECK(m->u.reply.cmd_seq == field_u(f, "cmd_seq"), "%s: cmd_seq", name);
+        CHECK_MSG(m->u.reply.cmd == field_u(f, "cmd"), "%s: cmd", name);
+        CHECK_MSG(m->u.reply.status == field_u(f, "status"), "%s: status", name);
+        CHECK_MSG(m->u.reply.cmd_seq == field_u(f, "cmd_seq"), "%s: cmd_seq", name);
         check_bytes_field(name, f, "data", m->u.reply.data, m->u.reply.ndata);
         break;
     case ORIENT_MSG_TEXT:
         check_bytes_field(name, f, "text", (const uint8_t *)m->u.text.text, m->u.text.len);
-        CHECK(m->u.text.text[m->u.text.len] == '\0', "%s: text not terminated", name);
+        CHECK_MSG(m->u.text.text[m->u.text.len] == '\0', "%s: text not terminated", name);
         break;
     default:
-        CHECK(0, "%s: unexpected type %u", name, m->h.type);
+        CHECK_MSG(0, "%s: unexpected type %u", name, m->h.type);
     }
 }
 
@@ -308,30 +297,30 @@ static void test_frame_vectors(void)
         size_t len;
         if (line[0] == '#' || line[0] == '\n') continue;
         if (split_line(line, &kind, &name, parts, 2) != 2) {
-            CHECK(0, "frames.txt: malformed line");
+            CHECK_MSG(0, "frames.txt: malformed line");
             continue;
         }
         fn = parse_hex(parts[0], fr, sizeof fr);
-        CHECK(fn >= 2 && fr[fn - 1] == 0, "%s: frame must end in 0x00", name);
+        CHECK_MSG(fn >= 2 && fr[fn - 1] == 0, "%s: frame must end in 0x00", name);
         if (fn < 2) continue;
         memset(&m, 0xA5, sizeof m);
-        CHECK(orient_frame_parse(fr, (size_t)fn - 1, &m) == ORIENT_FRAME_OK, "%s: rejected (%s)", name,
+        CHECK_MSG(orient_frame_parse(fr, (size_t)fn - 1, &m) == ORIENT_FRAME_OK, "%s: rejected (%s)", name,
               orient_frame_result_name(orient_frame_parse(fr, (size_t)fn - 1, &m)));
-        CHECK(strcmp(type_name(m.h.type), kind) == 0, "%s: type %s, want %s", name, type_name(m.h.type), kind);
+        CHECK_MSG(strcmp(type_name(m.h.type), kind) == 0, "%s: type %s, want %s", name, type_name(m.h.type), kind);
         check_fields(name, &m, parts[1]);
         types_seen[m.h.type]++;
         /* Encoding the decoded message gives the same bytes (canonical COBS). */
-        CHECK(orient_frame_encode(&m, out, sizeof out, &len) == ORIENT_OK, "%s: encode", name);
-        CHECK(len == (size_t)fn && memcmp(out, fr, len) == 0, "%s: re-encoded frame differs", name);
-        CHECK(len <= ORIENT_MAX_FRAME, "%s: frame longer than ORIENT_MAX_FRAME", name);
+        CHECK_MSG(orient_frame_encode(&m, out, sizeof out, &len) == ORIENT_OK, "%s: encode", name);
+        CHECK_MSG(len == (size_t)fn && memcmp(out, fr, len) == 0, "%s: re-encoded frame differs", name);
+        CHECK_MSG(len <= ORIENT_MAX_FRAME, "%s: frame longer than ORIENT_MAX_FRAME", name);
         /* The encoder never writes past a too-small buffer. */
         out[len - 2] = 0x5A;
-        CHECK(orient_frame_encode(&m, out, len - 1, &len) == ORIENT_ERANGE, "%s: short buffer accepted", name);
+        CHECK_MSG(orient_frame_encode(&m, out, len - 1, &len) == ORIENT_ERANGE, "%s: short buffer accepted", name);
         n++;
     }
     fclose(fp);
-    CHECK(n >= 50, "only %d frame vectors", n);
-    CHECK(types_seen[ORIENT_MSG_ORIENTATION] && types_seen[ORIENT_MSG_SAMPLE] && types_seen[ORIENT_MSG_STATUS] &&
+    CHECK_MSG(n >= 50, "only %d frame vectors", n);
+    CHECK_MSG(types_seen[ORIENT_MSG_ORIENTATION] && types_seen[ORIENT_MSG_SAMPLE] && types_seen[ORIENT_MSG_STATUS] &&
               types_seen[ORIENT_MSG_COMMAND] && types_seen[ORIENT_MSG_REPLY] && types_seen[ORIENT_MSG_TEXT],
           "a message type has no vector");
 }
@@ -364,7 +353,7 @@ static void run_stream(const uint8_t *s, size_t n, int chunk, stream_result *res
             while (left > 0) {
                 bool got;
                 size_t used = orient_decoder_feed(&d, s + i, left, &m, &got);
-                CHECK(used > 0 && used <= left, "feed consumed %zu of %zu", used, left);
+                CHECK_MSG(used > 0 && used <= left, "feed consumed %zu of %zu", used, left);
                 if (used == 0) return;
                 if (got && res->naccepted < 512) res->accepted[res->naccepted++] = m.h.seq;
                 i += used;
@@ -390,40 +379,40 @@ static void test_stream_vectors(void)
         const int chunks[4] = {0, 1, 7, -1};
         if (line[0] == '#' || line[0] == '\n') continue;
         if (split_line(line, &kind, &name, parts, 2) != 2 || strcmp(kind, "stream") != 0) {
-            CHECK(0, "streams.txt: malformed line");
+            CHECK_MSG(0, "streams.txt: malformed line");
             continue;
         }
         sn = parse_hex(parts[0], s, sizeof s);
-        CHECK(sn >= 0, "%s: bad hex", name);
+        CHECK_MSG(sn >= 0, "%s: bad hex", name);
         if (sn < 0) continue;
         for (int c = 0; c < 4; c++) {
             const char *f = parts[1];
             const char *acc = field(f, "accepted");
             int k = 0;
             run_stream(s, (size_t)sn, chunks[c], &r[c]);
-            CHECK(acc != NULL, "%s: accepted missing", name);
+            CHECK_MSG(acc != NULL, "%s: accepted missing", name);
             if (acc && *acc != '-') {
                 while (*acc && *acc != ' ') {
                     char *end;
                     long seq = strtol(acc, &end, 10);
-                    CHECK(k < r[c].naccepted && r[c].accepted[k] == seq, "%s (chunk %d): accepted[%d] want %ld",
+                    CHECK_MSG(k < r[c].naccepted && r[c].accepted[k] == seq, "%s (chunk %d): accepted[%d] want %ld",
                           name, chunks[c], k, seq);
                     k++;
                     acc = end + (*end == ',');
                 }
             }
-            CHECK(k == r[c].naccepted, "%s (chunk %d): accepted %d frames, want %d", name, chunks[c],
+            CHECK_MSG(k == r[c].naccepted, "%s (chunk %d): accepted %d frames, want %d", name, chunks[c],
                   r[c].naccepted, k);
-            CHECK(r[c].st.ok == field_u(f, "ok"), "%s: ok %u", name, r[c].st.ok);
-            CHECK(r[c].st.bad_cobs == field_u(f, "bad_cobs"), "%s: bad_cobs %u", name, r[c].st.bad_cobs);
-            CHECK(r[c].st.bad_crc == field_u(f, "bad_crc"), "%s: bad_crc %u", name, r[c].st.bad_crc);
-            CHECK(r[c].st.bad_version == field_u(f, "bad_version"), "%s: bad_version %u", name,
+            CHECK_MSG(r[c].st.ok == field_u(f, "ok"), "%s: ok %u", name, r[c].st.ok);
+            CHECK_MSG(r[c].st.bad_cobs == field_u(f, "bad_cobs"), "%s: bad_cobs %u", name, r[c].st.bad_cobs);
+            CHECK_MSG(r[c].st.bad_crc == field_u(f, "bad_crc"), "%s: bad_crc %u", name, r[c].st.bad_crc);
+            CHECK_MSG(r[c].st.bad_version == field_u(f, "bad_version"), "%s: bad_version %u", name,
                   r[c].st.bad_version);
-            CHECK(r[c].st.unknown_type == field_u(f, "unknown_type"), "%s: unknown_type %u", name,
+            CHECK_MSG(r[c].st.unknown_type == field_u(f, "unknown_type"), "%s: unknown_type %u", name,
                   r[c].st.unknown_type);
-            CHECK(r[c].st.bad_length == field_u(f, "bad_length"), "%s: bad_length %u", name, r[c].st.bad_length);
-            CHECK(r[c].st.oversize == field_u(f, "oversize"), "%s: oversize %u", name, r[c].st.oversize);
-            CHECK(r[c].st.garbage_bytes == field_u(f, "garbage_bytes"), "%s: garbage_bytes %u", name,
+            CHECK_MSG(r[c].st.bad_length == field_u(f, "bad_length"), "%s: bad_length %u", name, r[c].st.bad_length);
+            CHECK_MSG(r[c].st.oversize == field_u(f, "oversize"), "%s: oversize %u", name, r[c].st.oversize);
+            CHECK_MSG(r[c].st.garbage_bytes == field_u(f, "garbage_bytes"), "%s: garbage_bytes %u", name,
                   r[c].st.garbage_bytes);
         }
         stream_totals.bad_cobs += r[0].st.bad_cobs;
@@ -436,9 +425,9 @@ static void test_stream_vectors(void)
         n++;
     }
     fclose(fp);
-    CHECK(n >= 20, "only %d stream vectors", n);
+    CHECK_MSG(n >= 20, "only %d stream vectors", n);
     /* Every counter is exercised by some vector. */
-    CHECK(stream_totals.bad_cobs && stream_totals.bad_crc && stream_totals.bad_version &&
+    CHECK_MSG(stream_totals.bad_cobs && stream_totals.bad_crc && stream_totals.bad_version &&
               stream_totals.unknown_type && stream_totals.bad_length && stream_totals.oversize &&
               stream_totals.garbage_bytes,
           "a decoder counter is never exercised by the vectors");
@@ -544,11 +533,11 @@ static void test_round_trips(void)
         orient_message m;
         random_message(&m);
         ok = orient_frame_encode(&m, fr, sizeof fr, &len) == ORIENT_OK;
-        CHECK(ok, "encode of a random message failed (type %u)", m.h.type);
-        CHECK(len <= ORIENT_MAX_FRAME && fr[len - 1] == 0 && memchr(fr, 0, len - 1) == NULL,
+        CHECK_MSG(ok, "encode of a random message failed (type %u)", m.h.type);
+        CHECK_MSG(len <= ORIENT_MAX_FRAME && fr[len - 1] == 0 && memchr(fr, 0, len - 1) == NULL,
               "frame has a zero inside or is too long (%zu)", len);
         ok = ok && orient_frame_parse(fr, len - 1, &got) == ORIENT_FRAME_OK && same_message(&m, &got);
-        CHECK(ok, "round trip %d (type %u) differs", i, m.h.type);
+        CHECK_MSG(ok, "round trip %d (type %u) differs", i, m.h.type);
     }
     /* A stream of frames separated by random garbage: every frame that follows a delimiter is recovered. */
     {
@@ -559,7 +548,7 @@ static void test_round_trips(void)
             for (size_t k = 0; k < g && total < sizeof stream - 600; k++) stream[total++] = (uint8_t)rnd();
             stream[total++] = 0;
             random_message(&sent[nsent]);
-            CHECK(orient_frame_encode(&sent[nsent], fr, sizeof fr, &len) == ORIENT_OK, "encode");
+            CHECK_MSG(orient_frame_encode(&sent[nsent], fr, sizeof fr, &len) == ORIENT_OK, "encode");
             memcpy(stream + total, fr, len);
             total += len;
             nsent++;
@@ -568,11 +557,11 @@ static void test_round_trips(void)
         for (size_t i = 0; i < total; i++) {
             if (orient_decoder_push(&d, stream[i], &got) == ORIENT_FRAME_OK) {
                 /* A garbage run may by chance decode as a frame only if its CRC matches (1 in 2^32). */
-                CHECK(nrecv < nsent && same_message(&sent[nrecv], &got), "frame %d after garbage differs", nrecv);
+                CHECK_MSG(nrecv < nsent && same_message(&sent[nrecv], &got), "frame %d after garbage differs", nrecv);
                 nrecv++;
             }
         }
-        CHECK(nrecv == nsent, "recovered %d of %d frames after garbage", nrecv, nsent);
+        CHECK_MSG(nrecv == nsent, "recovered %d of %d frames after garbage", nrecv, nsent);
     }
     /* Invalid messages are refused by the encoder. */
     {
@@ -581,16 +570,16 @@ static void test_round_trips(void)
         m.h.version = 1;
         m.h.type = ORIENT_MSG_ORIENTATION;
         m.u.orientation.content = 0x08;
-        CHECK(orient_frame_encode(&m, fr, sizeof fr, &len) == ORIENT_EINVAL, "reserved content bit encoded");
+        CHECK_MSG(orient_frame_encode(&m, fr, sizeof fr, &len) == ORIENT_EINVAL, "reserved content bit encoded");
         m.h.type = ORIENT_MSG_SAMPLE;
         m.u.sample.content = 0x80;
-        CHECK(orient_frame_encode(&m, fr, sizeof fr, &len) == ORIENT_EINVAL, "reserved sample bit encoded");
+        CHECK_MSG(orient_frame_encode(&m, fr, sizeof fr, &len) == ORIENT_EINVAL, "reserved sample bit encoded");
         m.h.type = ORIENT_MSG_TEXT;
         m.u.text.len = ORIENT_TEXT_MAX + 1;
-        CHECK(orient_frame_encode(&m, fr, sizeof fr, &len) == ORIENT_EINVAL, "over-long text encoded");
+        CHECK_MSG(orient_frame_encode(&m, fr, sizeof fr, &len) == ORIENT_EINVAL, "over-long text encoded");
         m.h.type = 0x42;
-        CHECK(orient_frame_encode(&m, fr, sizeof fr, &len) == ORIENT_EINVAL, "unknown type encoded");
-        CHECK(orient_frame_encode_body(&m.h, fr, ORIENT_MAX_BODY + 1, stream, sizeof stream, &len) ==
+        CHECK_MSG(orient_frame_encode(&m, fr, sizeof fr, &len) == ORIENT_EINVAL, "unknown type encoded");
+        CHECK_MSG(orient_frame_encode_body(&m.h, fr, ORIENT_MAX_BODY + 1, stream, sizeof stream, &len) ==
                   ORIENT_EINVAL,
               "over-long body encoded");
     }
@@ -618,23 +607,23 @@ static void test_random_bytes(void)
             cur++;
         }
     }
-    CHECK(zeros + okbytes + d.stats.garbage_bytes + cur == sizeof s, "bytes unaccounted: %zu+%zu+%u+%zu",
+    CHECK_MSG(zeros + okbytes + d.stats.garbage_bytes + cur == sizeof s, "bytes unaccounted: %zu+%zu+%u+%zu",
           zeros, okbytes, d.stats.garbage_bytes, cur);
-    CHECK(d.len == cur || cur > ORIENT_MAX_ENCODED, "pending bytes %zu vs %zu", d.len, cur);
+    CHECK_MSG(d.len == cur || cur > ORIENT_MAX_ENCODED, "pending bytes %zu vs %zu", d.len, cur);
     /* Long runs without a delimiter are oversize, never an overrun. */
     orient_decoder_init(&d);
     for (int i = 0; i < 100000; i++) (void)orient_decoder_push(&d, 0x55, &m);
-    CHECK(orient_decoder_push(&d, 0, &m) == ORIENT_FRAME_OVERSIZE && d.stats.oversize == 1 &&
+    CHECK_MSG(orient_decoder_push(&d, 0, &m) == ORIENT_FRAME_OVERSIZE && d.stats.oversize == 1 &&
               d.stats.garbage_bytes == 100000,
           "long run not counted as one oversize frame");
     /* A frame of exactly ORIENT_MAX_ENCODED bytes is decoded, one byte more is oversize. */
     orient_decoder_init(&d);
     for (int i = 0; i < ORIENT_MAX_ENCODED; i++) (void)orient_decoder_push(&d, 0x01, &m);
-    CHECK(orient_decoder_push(&d, 0, &m) == ORIENT_FRAME_BAD_LENGTH, "252-byte frame not parsed");
+    CHECK_MSG(orient_decoder_push(&d, 0, &m) == ORIENT_FRAME_BAD_LENGTH, "252-byte frame not parsed");
     for (int i = 0; i <= ORIENT_MAX_ENCODED; i++) (void)orient_decoder_push(&d, 0x01, &m);
-    CHECK(orient_decoder_push(&d, 0, &m) == ORIENT_FRAME_OVERSIZE, "253-byte frame not oversize");
+    CHECK_MSG(orient_decoder_push(&d, 0, &m) == ORIENT_FRAME_OVERSIZE, "253-byte frame not oversize");
     for (int r = ORIENT_FRAME_NONE; r <= ORIENT_FRAME_UNKNOWN_TYPE; r++) {
-        CHECK(strcmp(orient_frame_result_name((orient_frame_result)r), "invalid result") != 0, "name %d", r);
+        CHECK_MSG(strcmp(orient_frame_result_name((orient_frame_result)r), "invalid result") != 0, "name %d", r);
     }
 }
 
@@ -645,6 +634,5 @@ int main(void)
     test_stream_vectors();
     test_round_trips();
     test_random_bytes();
-    printf("test_protocol: %d checks, %d failures\n", checks, failures);
-    return failures ? 1 : 0;
+    return check_report("test_protocol");
 }
