@@ -92,7 +92,7 @@ int orientd_demo_main(int argc, char **argv)
             orient_vec3 v = orient_vec3_scale(ax, (orient_real)angles[i]);
             orient_quat q = orient_quat_exp(v);
             orient_vec3 l = orient_quat_log(q);
-            double err = orient_quat_angle_between(orient_quat_exp(l), q);
+            double err = (double)orient_quat_angle_between(orient_quat_exp(l), q);
             printf("  angle %-16.15g exp = (%+.9f %+.3e %+.3e %+.3e)  |log| = %-12.9g err %.1e rad\n", angles[i],
                    (double)q.w, (double)q.x, (double)q.y, (double)q.z, (double)orient_vec3_norm(l), err);
         }

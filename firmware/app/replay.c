@@ -145,7 +145,8 @@ int orientd_replay_main(int argc, char **argv)
         orient_ahrs_uncertainty(&ahrs, &si, &sh);
         char line[320], *p = line;
         p += snprintf(p, 40, "%.10g", s.t);
-        const double v[8] = {q.w, q.x, q.y, q.z, b.x, b.y, b.z, si};
+        const double v[8] = {(double)q.w, (double)q.x, (double)q.y, (double)q.z,
+                             (double)b.x, (double)b.y, (double)b.z, (double)si};
         for (int i = 0; i < 8; i++) {
             *p++ = ',';
             p = put_fixed(p, v[i], i < 4 ? 9 : 7);

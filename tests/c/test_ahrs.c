@@ -108,7 +108,7 @@ static void test_bad_input(void)
         orient_ahrs_update(&e, i * 0.01, v3(0.01, 0, 0), &acc, &mag);
     }
     orient_ahrs saved = e;
-    orient_vec3 bad = v3(NAN, 0, 0), inf = v3(0, INFINITY, 0);
+    orient_vec3 bad = v3((double)NAN, 0, 0), inf = v3(0, (double)INFINITY, 0);
     uint32_t f;
     f = orient_ahrs_update(&e, 1.0, bad, &acc, &mag);
     CHECK(f & ORIENT_AHRS_BAD_INPUT);
@@ -116,7 +116,7 @@ static void test_bad_input(void)
     CHECK(f & ORIENT_AHRS_BAD_INPUT);
     f = orient_ahrs_update(&e, 1.0, v3(0, 0, 0), &acc, &bad);
     CHECK(f & ORIENT_AHRS_BAD_INPUT);
-    f = orient_ahrs_update(&e, NAN, v3(0, 0, 0), &acc, &mag);
+    f = orient_ahrs_update(&e, (double)NAN, v3(0, 0, 0), &acc, &mag);
     CHECK(f & ORIENT_AHRS_BAD_INPUT);
     f = orient_ahrs_update(&e, 0.5, v3(0, 0, 0), &acc, &mag); /* time going backwards */
     CHECK(f & ORIENT_AHRS_BAD_INPUT);
@@ -286,7 +286,8 @@ static void test_output_always_unit(void)
             seed = seed * 1103515245u + 12345u;
             r[k] = ((float)((seed >> 8) & 0xffff) / 32768.0f - 1.0f) * ((i % 7 == 0) ? 1e6f : 50.0f);
         }
-        orient_vec3 g = v3(r[0], r[1], r[2]), a = v3(r[3], r[4], r[5]), m = v3(r[6], r[7], r[8]);
+        orient_vec3 g = v3((double)r[0], (double)r[1], (double)r[2]), a = v3((double)r[3], (double)r[4], (double)r[5]),
+                    m = v3((double)r[6], (double)r[7], (double)r[8]);
         if (i % 11 == 0) a = v3(0, 0, 0);
         if (i % 13 == 0) m = v3(0, 0, 0);
         orient_ahrs_update(&e, i * 0.004 + (i % 5) * 0.001, g, &a, (i % 3) ? &m : NULL);

@@ -62,7 +62,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     orient_trace_sample s;
     FILE *fp;
     int r;
-    double last = -INFINITY;
+    double last = -(double)INFINITY;
     long n = 0;
     if (size == 0) return 0; /* fmemopen needs a size; the empty file is a unit test */
     number_differential(data, size);
