@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Set up and run every Orient test: the C tests (CTest) in a normal build and in an
-# AddressSanitizer + UndefinedBehaviorSanitizer build, a bounded fuzzing run, the ARM cross-builds with their
+# AddressSanitizer + UndefinedBehaviorSanitizer build, a clang build, a build with the core in
+# double precision, a bounded fuzzing run, the ARM cross-builds with their
 # C tests under qemu-user, then the Python tests (pytest). Extra arguments go to pytest.
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
@@ -14,6 +15,16 @@ echo "== C tests (ASan + UBSan) =="
 cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=Debug -DORIENT_SANITIZE=ON -DORIENT_BUILD_BENCH=OFF >/dev/null
 cmake --build build-asan -j "$(nproc)"
 ctest --test-dir build-asan --output-on-failure -j "$(nproc)"
+
+echo "== C tests (clang) =="
+CC=clang cmake -S . -B build-clang -G Ninja -DORIENT_BUILD_BENCH=OFF >/dev/null
+cmake --build build-clang -j "$(nproc)"
+ctest --test-dir build-clang --output-on-failure -j "$(nproc)"
+
+echo "== C tests (core in double precision: ORIENT_DOUBLE=ON) =="
+cmake -S . -B build-double -G Ninja -DORIENT_DOUBLE=ON -DORIENT_BUILD_BENCH=OFF >/dev/null
+cmake --build build-double -j "$(nproc)"
+ctest --test-dir build-double --output-on-failure -j "$(nproc)"
 
 echo "== Fuzzing: trace reader, frame decoder, command parser (bounded run) =="
 bash tests/fuzz/run.sh "${ORIENT_FUZZ_SECONDS:-15}"

@@ -57,7 +57,7 @@ int orientd_demo_main(int argc, char **argv)
 
     {
         orient_quat knots[4];
-        orient_real times[4] = {0, 1, 1.5f, 3};
+        orient_real times[4] = {0, 1, OR_R(1.5), 3};
         orient_qspline sp;
         knots[0] = rpy_deg(0, 0, 0);
         knots[1] = rpy_deg(45, 0, 90);

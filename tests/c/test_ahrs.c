@@ -151,7 +151,7 @@ static void test_init_from_first_samples(void)
     /* zero_heading: heading becomes 0, inclination is kept */
     orient_ahrs_zero_heading(&e9);
     orient_vec3 xw = orient_quat_rotate(orient_ahrs_quat(&e9), v3(1, 0, 0));
-    CHECK_NEAR((double)atan2f(xw.y, xw.x), 0.0, 1e-4);
+    CHECK_NEAR(atan2((double)xw.y, (double)xw.x), 0.0, 1e-4);
     CHECK(incl_err_deg(orient_ahrs_quat(&e9), truth) < 0.1);
 }
 
@@ -249,7 +249,7 @@ static void test_mag_disturbance_and_recovery(void)
     CHECK_MSG(worst < 1.0, "heading error after recovery: %g deg", worst);
     orient_real si, sh;
     orient_ahrs_uncertainty(&e, &si, &sh);
-    CHECK(si > 0 && si < 0.05f && sh > 0 && sh < 0.1f);
+    CHECK(si > 0 && si < OR_R(0.05) && sh > 0 && sh < OR_R(0.1));
 }
 
 static void test_slow_magnetometer(void)
@@ -418,7 +418,7 @@ static void test_hard_iron(void)
         }
     }
     orient_vec3 d = orient_vec3_sub(e.hi, hard);
-    CHECK_MSG(orient_vec3_norm(d) < 1.0f, "hard iron estimate (%g, %g, %g), true (-8, 0, 15)", (double)e.hi.x,
+    CHECK_MSG(orient_vec3_norm(d) < OR_R(1.0), "hard iron estimate (%g, %g, %g), true (-8, 0, 15)", (double)e.hi.x,
               (double)e.hi.y, (double)e.hi.z);
     CHECK_MSG(worst_late < 2.0, "heading error with a hard iron, after 90 s: %g deg", worst_late);
 }
