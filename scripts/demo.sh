@@ -36,14 +36,14 @@ cleanup() { if [ -n "$pid" ] && kill -0 "$pid" 2>/dev/null; then kill -TERM "$pi
 trap cleanup EXIT
 
 if [ -z "$port" ]; then
-  broad="$root/../shared/datasets/broad/07_undisturbed_fast_rotation_B.hdf5"
+  broad="$root/../shared/datasets/broad/02_undisturbed_slow_rotation_B.hdf5"
   if [ -z "$trace" ]; then
     if [ -f "$broad" ]; then
       trace="$out/trace.csv"
-      # The trial rests for its first 26.5 s: start 6.5 s before the motion (the estimator initializes and learns
-      # the gyro bias at rest) and keep enough for the log and the live plot.
-      echo "demo: importing BROAD trial $(basename "$broad") from t = 20 s (Laidig et al. 2021, doi:10.3390/data6070072, CC BY 4.0)"
-      "$py/imusim" import broad "$broad" --start 20 --end $((20 + duration + live + 10)) -o "$trace"
+      # The trial rests for its first 40 s: start 7 s before the motion (the estimator initializes and learns the
+      # gyro bias at rest) and keep enough for the log and the live plot.
+      echo "demo: importing BROAD trial $(basename "$broad") from t = 33 s (Laidig et al. 2021, doi:10.3390/data6070072, CC BY 4.0)"
+      "$py/imusim" import broad "$broad" --start 33 --end $((33 + duration + live + 10)) -o "$trace"
     else
       trace="$out/trace.csv"
       echo "demo: ../shared/datasets is absent; generating a handheld trace with exact truth (imusim, seed 1)"
