@@ -2,10 +2,10 @@
 """Benchmark 2: the BROAD table on simulated traces with known truth (``imusim generate``).
 
 Scenarios cover static, slow and fast rotation, translation (hand-held), magnetic disturbance, gyro bias with rests,
-vibration, and timing faults (jitter and dropped samples), seen through the mpu9250 preset's sensor model with a
-calibrated sensors (``--sensors calibrated``, the default): scale, misalignment, accelerometer bias and hard/soft iron
-set to zero, noise, quantization and the gyro's bias random walk kept, and a gyro bias of about 1 deg/s per axis
-(GYRO_BIAS: what is left after a turn-on offset calibration, for the filters to estimate). Uncalibrated, the preset's
+vibration, and timing faults (jitter and dropped samples), seen through imusim's ``mpu9250-calibrated`` preset
+(``--sensors calibrated``, the default): scale, misalignment, accelerometer bias and hard/soft iron set to zero,
+noise, quantization and the gyro's bias random walk kept, and a gyro bias of about 1 deg/s per axis
+(imusim.sensor.CALIBRATED_GYRO_BIAS: what is left after a turn-on offset calibration, for the filters to estimate). Uncalibrated, the preset's
 accelerometer bias (up to 80 mg) tilts every 6D estimate by degrees, a 20 uT hard iron turns every heading, and an
 initial gyro offset of up to 5 deg/s with 3% scale errors dominates the rest: no filter can tell those from the
 truth, so they would swamp the comparison. ``--sensors raw`` shows the preset as it is. Orient runs through ``orientd --replay``; VQF, Fusion and Madgwick as in
@@ -17,7 +17,6 @@ Usage: bench/bench_sim_accuracy.py [--orientd PATH] [--duration S] [--sensors ca
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import tempfile
 from pathlib import Path
@@ -55,22 +54,6 @@ def hold_last(a: np.ndarray) -> np.ndarray:
     return a[idx]
 
 
-GYRO_BIAS = [0.015, -0.02, 0.01]  # rad/s (0.9, -1.1, 0.6 deg/s)
-
-
-def calibrated_preset(path: Path) -> Path:
-    """The mpu9250 preset with the systematic sensor errors calibrated out, but for a residual gyro bias."""
-    from imusim.sensor import load_preset
-
-    p = load_preset("mpu9250")
-    p["gyro"].update(bias=GYRO_BIAS, scale=[0.0, 0.0, 0.0], misalignment=np.eye(3).tolist())
-    p["accel"].update(bias=[0.0, 0.0, 0.0], scale=[0.0, 0.0, 0.0], misalignment=np.eye(3).tolist())
-    p["mag"].update(hard_iron=[0.0, 0.0, 0.0], soft_iron=np.eye(3).tolist())
-    p["name"] = "mpu9250, calibrated"
-    path.write_text(json.dumps(p))
-    return path
-
-
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--orientd")
@@ -90,8 +73,9 @@ def main(argv=None) -> int:
 
     peers = [] if args.no_peers else [("VQF", run_vqf), ("Fusion", run_fusion), ("Madgwick", run_madgwick)]
     names = ["Orient"] + [p[0] for p in peers]
-    what = (f"mpu9250 calibrated: no scale, axis, accelerometer bias or hard/soft iron errors, gyro bias "
-            f"{GYRO_BIAS} rad/s" if args.sensors == "calibrated" else "mpu9250 as is (uncalibrated)")
+    from imusim.sensor import CALIBRATED_GYRO_BIAS
+    what = (f"mpu9250-calibrated: no scale, axis, accelerometer bias or hard/soft iron errors, gyro bias "
+            f"{CALIBRATED_GYRO_BIAS} rad/s" if args.sensors == "calibrated" else "mpu9250 as is (uncalibrated)")
     print(f"Simulated traces (imusim generate, preset {what}, {args.rate:g} Hz, {args.duration:g} s, seed "
           f"{args.seed}); RMS errors in degrees over all samples; 9D: total / heading / inclination, 6D: inclination")
     hdr = f"{'scenario':<26}" + "".join(f" | {n:^23}" for n in names)
@@ -99,7 +83,7 @@ def main(argv=None) -> int:
     print(f"{'':<26}" + " | tot9  head9 inc9  inc6 " * len(names))
     table = {n: [] for n in names}
     with tempfile.TemporaryDirectory(prefix="orient-sim-") as tmp:
-        preset = str(calibrated_preset(Path(tmp) / "preset.json")) if args.sensors == "calibrated" else "mpu9250"
+        preset = "mpu9250-calibrated" if args.sensors == "calibrated" else "mpu9250"
         for label, gen in SCENARIOS:
             path = Path(tmp) / "trace.csv"
             rc = imusim_main(["generate", *gen, "--preset", preset, "--rate", str(args.rate), "--duration",

@@ -46,8 +46,8 @@ if [ -z "$port" ]; then
       "$py/imusim" import broad "$broad" --start 33 --end $((33 + duration + live + 10)) -o "$trace"
     else
       trace="$out/trace.csv"
-      echo "demo: ../shared/datasets is absent; generating a handheld trace with exact truth (imusim, seed 1)"
-      "$py/imusim" generate handheld --preset mpu9250 --rate 200 --duration $((duration + live + 10)) --seed 1 -o "$trace"
+      echo "demo: ../shared/datasets is absent; generating a handheld trace with exact truth (imusim, calibrated MPU-9250, seed 1)"
+      "$py/imusim" generate handheld --preset mpu9250-calibrated --rate 200 --duration $((duration + live + 10)) --seed 1 -o "$trace"
     fi
   fi
   port="$out/orientd.pty"

@@ -109,13 +109,31 @@ def noise_free_preset() -> Dict[str, Any]:
             "timing": {"jitter_s": 0.0, "drop_prob": 0.0}}
 
 
-PRESETS = {"mpu9250": _mpu9250, "lsm6dso": _lsm6dso_lis3mdl, "noise_free": noise_free_preset}
+# What is left of a gyro's turn-on bias after a board's calibration, for the estimator to track (0.9, -1.1, 0.6 deg/s).
+CALIBRATED_GYRO_BIAS = [0.015, -0.02, 0.01]
+
+
+def _mpu9250_calibrated() -> Dict[str, Any]:
+    """The MPU-9250 after a board's calibration (orientd --gyro-offset/--acc-matrix/--mag-offset ...): no scale,
+    misalignment, accelerometer bias or hard/soft iron errors; noise, quantization, saturation and a residual gyro
+    bias (CALIBRATED_GYRO_BIAS) remain."""
+    p = _mpu9250()
+    p["gyro"].update(bias=list(CALIBRATED_GYRO_BIAS), scale=[0.0, 0.0, 0.0], misalignment=np.eye(3).tolist())
+    p["accel"].update(bias=[0.0, 0.0, 0.0], scale=[0.0, 0.0, 0.0], misalignment=np.eye(3).tolist())
+    p["mag"].update(hard_iron=[0.0, 0.0, 0.0], soft_iron=np.eye(3).tolist())
+    p["name"] = "mpu9250-calibrated"
+    return p
+
+
+PRESETS = {"mpu9250": _mpu9250, "mpu9250-calibrated": _mpu9250_calibrated, "lsm6dso": _lsm6dso_lis3mdl,
+           "noise_free": noise_free_preset}
 # The LSM6DSO preset's magnetometer is a LIS3MDL (the external magnetometer of the simulated LSM6DSO device).
 PRESETS["lsm6dso+lis3mdl"] = _lsm6dso_lis3mdl
 
 
 _SUMMARY = {
     "mpu9250": "InvenSense MPU-9250: +-2000 dps, +-8 g, AK8963 magnetometer at 100 Hz (PS-MPU-9250A-01)",
+    "mpu9250-calibrated": "the MPU-9250 after calibration: noise, quantization and a residual gyro bias only",
     "lsm6dso": "ST LSM6DSO +-2000 dps, +-8 g (DS12140) with a LIS3MDL magnetometer at 80 Hz (DocID024204)",
     "lsm6dso+lis3mdl": "the same as lsm6dso",
     "noise_free": "an ideal sensor: no noise, bias, scale, axis errors, quantization or saturation",
