@@ -423,6 +423,32 @@ static void test_hard_iron(void)
     CHECK_MSG(worst_late < 2.0, "heading error with a hard iron, after 90 s: %g deg", worst_late);
 }
 
+/* Inclination change that an accelerometer offset appearing at rest (0.1 m/s^2 along x, 0.58 deg) causes within
+ * 20 s, for the given tau_acc_rest. */
+static double rest_offset_tilt(orient_real tau_acc_rest)
+{
+    orient_ahrs_settings s = orient_ahrs_default_settings;
+    s.tau_acc_rest = tau_acc_rest;
+    orient_ahrs e;
+    orient_ahrs_init(&e, &s, ORIENT_MODE_6D);
+    const double dt = 0.01;
+    for (int i = 0; i < 3000; i++) { /* 10 s still, then 20 s still with the offset */
+        orient_vec3 acc = orient_vec3_add(G_WORLD, v3(i >= 1000 ? 0.1 : 0.0, 0, 0));
+        orient_ahrs_update(&e, i * dt, v3(0, 0, 0), &acc, NULL);
+    }
+    CHECK_MSG(orient_ahrs_flags(&e) & ORIENT_AHRS_REST, "a still sensor must be at rest");
+    return incl_err_deg(orient_ahrs_quat(&e), orient_quat_identity());
+}
+
+static void test_rest_keeps_tilt(void)
+{
+    /* at rest the tilt found in motion (where frame I averages a body-fixed accelerometer offset away) is kept with
+     * the longer tau_acc_rest; with it off (0: tau_acc throughout) the estimate follows the offset within seconds */
+    double off = rest_offset_tilt(0), on = rest_offset_tilt(orient_ahrs_default_settings.tau_acc_rest);
+    CHECK_MSG(off > 0.5 && off < 0.65, "offset followed with tau_acc: %g deg, expected about 0.58", off);
+    CHECK_MSG(on < 0.75 * off && on > 0.05, "offset followed with tau_acc_rest: %g deg (tau_acc: %g)", on, off);
+}
+
 int main(void)
 {
     /* issue 4: at most 1 KiB in the default (float) build; a double build doubles most of it */
@@ -439,5 +465,6 @@ int main(void)
     test_coning_correction();
     test_gyro_scale_estimation();
     test_hard_iron();
+    test_rest_keeps_tilt();
     return check_report("test_ahrs");
 }

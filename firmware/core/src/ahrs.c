@@ -28,12 +28,13 @@ const orient_ahrs_settings orient_ahrs_default_settings = {
     .integrator = ORIENT_INTEGRATOR_EXP,
     .max_gap = 0.1,
     .tau_acc = OR_R(2.5),
+    .tau_acc_rest = OR_R(10.0),
     .tau_mag = OR_R(25.0),
     .acc_reject = OR_R(100.0), /* effectively off: averaging in frame I needs the accelerations to cancel */
     .gravity = OR_R(9.81),
     .bias_clip = OR_R(0.06), /* 3.4 deg/s */
     .tau_bias_rest = OR_R(10.0),
-    .tau_bias_motion = OR_R(2.0),
+    .tau_bias_motion = OR_R(4.0), /* with tau_acc_rest (2.0 before; 3..6 flat) */
     .bias_decim = 4,
     .bias_motion_noise = OR_R(0.02),
     .tau_bias_var = OR_R(1.0),
@@ -409,7 +410,12 @@ static void acc_update(orient_ahrs *e, orient_vec3 acc, orient_real dt)
     }
     /* low-pass in frame I; 1/n gain until tau_acc worth of samples have been averaged (fast start) */
     orient_vec3 ai = orient_quat_rotate(e->g, acc);
-    orient_real tau = s->tau_acc;
+    /* At rest a body-fixed accelerometer offset tilts the average by itself, while in motion frame I turns it
+     * around and the average cancels it; the gyro at rest (bias from the rest estimator) hardly drifts. So at rest
+     * the tilt found in motion is kept longer (velocity is zero at rest, so switching the time constant there does
+     * not spoil the cancellation of translation). BROAD 6D mean, with tau_bias_motion 4: 0.522 -> 0.520 deg (also
+     * with the output shifted over the dataset's lag: 0.389 -> 0.384); a shorter time constant at rest is worse. */
+    orient_real tau = e->rest && s->tau_acc_rest > s->tau_acc ? s->tau_acc_rest : s->tau_acc;
     orient_real k = gain(dt, tau);
     e->acc_n += OR_R(1.0);
     bool warm = k >= OR_R(1.0) / e->acc_n;

@@ -32,6 +32,7 @@ typedef struct {
     orient_integrator integrator;
     double max_gap;            /* s; a longer time step is flagged ORIENT_AHRS_GAP and not integrated */
     orient_real tau_acc;       /* s; low-pass time constant of the accelerometer in the inertial frame */
+    orient_real tau_acc_rest;  /* s; the same while at rest (used when longer than tau_acc) */
     orient_real tau_mag;       /* s; time constant of the heading correction */
     orient_real acc_reject;    /* m/s^2; | |acc| - g | above this: sample not used for inclination */
     orient_real gravity;       /* m/s^2 */
