@@ -61,6 +61,9 @@ add_subdirectory(sim/devices)       # orient_sim: register-level simulated IMUs
 add_subdirectory(firmware/app)      # orient_app (trace reader, replay) and orientd
 if(ORIENT_BUILD_TESTS)
   add_subdirectory(tests/c)
+  if(ORIENT_BUILD_LINUX AND NOT CMAKE_CROSSCOMPILING)
+    add_subdirectory(tests/shim) # LD_PRELOAD i2c-dev emulation (a host .so: not under a cross build's qemu)
+  endif()
 endif()
 if(ORIENT_BUILD_BENCH)
   add_subdirectory(bench)

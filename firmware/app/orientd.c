@@ -101,6 +101,9 @@ typedef struct {
     /* counters */
     uint64_t samples, outputs;
     uint32_t dropped_samples, missed_irq;
+    uint32_t empty_ticks; /* timer pacing: ticks since the last sample whose read found no new sample */
+    uint64_t last_sensor_us; /* the part's own timestamp of the last processed sample (where it has them) */
+    bool have_sensor_us;
     uint64_t last_error_log_us;
     double last_t, first_t;
     bool have_t;
@@ -424,9 +427,14 @@ static void process_sample(orientd *d, const orient_imu_sample *raw, double t)
 {
     orient_imu_sample cal;
     if (d->have_t && t - d->last_t > 1.5 * d->period) {
-        /* A gap in the sample times (sensor timestamps, or edges far apart): the samples in between are lost. */
-        d->dropped_samples += (uint32_t)llround((t - d->last_t) / d->period) - 1u;
+        /* A gap in the sample times (sensor timestamps, or edges far apart): the samples in between are lost.
+         * Except, with the timer as data-ready, the one-period hole each empty tick leaves: the tick was not locked
+         * to the part's clock (a part a little slower than the timer, or a late tick that took the next sample
+         * early), so nothing was lost there. */
+        uint32_t holes = (uint32_t)llround((t - d->last_t) / d->period) - 1u;
+        d->dropped_samples += holes > d->empty_ticks ? holes - d->empty_ticks : 0u;
     }
+    d->empty_ticks = 0;
     if (d->have_t && !(t > d->last_t)) t = d->last_t + 1e-6; /* keep time strictly increasing for the estimator */
     if (!d->have_t) d->first_t = t;
     d->have_t = true;
@@ -485,10 +493,12 @@ static void read_imu(orientd *d, double t_last)
 {
     static orient_imu_sample buf[MAX_BATCH * 8];
     size_t total = 0;
+    int last_rc = ORIENT_OK;
     for (int rounds = 0; rounds < 8; rounds++) {
         size_t n = 0;
         int rc = orient_imu_read(&d->imu, buf + total, MAX_BATCH, &n);
         total += n;
+        last_rc = rc;
         if (rc == ORIENT_EOVERFLOW) {
             send_text(d, "IMU FIFO overflow: samples lost");
         } else if (rc == ORIENT_ESTATE && d->imu.state.open) {
@@ -513,22 +523,47 @@ static void read_imu(orientd *d, double t_last)
         }
         if (n < MAX_BATCH) break; /* drained */
     }
+    /* A timer tick that read the part fine and found nothing new (see process_sample); a failed read is not one. */
+    if (!d->sim && d->drdy.kind == ORIENT_DRDY_TIMER && total == 0 && last_rc == ORIENT_OK) d->empty_ticks++;
     /* More samples than periods since the last one (the part's clock runs fast, or its FIFO was filled faster than
-     * real time): spread them evenly up to the newest edge instead of piling them up at the last sample's time. */
+     * real time): spread them evenly up to the newest edge instead of piling them up at the last sample's time.
+     * The same where the part timestamps its samples and the newest is put at t_last: a timer tick is not the
+     * newest sample's edge, so an earlier sample can land at or before the last one processed although the part's
+     * clock says it is newer (it is spread too, not dropped). */
+    static double tk[MAX_BATCH * 8];
     const double t_prev = d->last_t;
-    const bool spread = total > 0 && d->have_t && !buf[total - 1].has_time && t_last > t_prev &&
-                        t_last - (double)(total - 1) * d->period <= t_prev;
-    for (size_t k = 0; k < total && !d->done; k++) {
+    const bool timed = total > 0 && buf[total - 1].has_time;
+    double t_run = t_prev;
+    uint64_t sensor = d->last_sensor_us;
+    bool have_sensor = d->have_sensor_us;
+    size_t nkeep = 0, first = total, j = 0;
+    bool spread;
+    for (size_t k = 0; k < total; k++) {
         double t;
-        if (buf[total - 1].has_time && buf[k].has_time) {
+        if (timed && buf[k].has_time) {
             t = t_last - (double)(buf[total - 1].time_us - buf[k].time_us) * 1e-6;
-            /* The part's own clock says this sample is not newer than one already processed: a repeated record
-             * (the simulator's FIFO-overflow fault fills the FIFO with copies of the latest sample). */
-            if (d->have_t && t <= d->last_t) continue;
+            /* Not newer by the part's own clock nor on the timeline: a repeated record (the simulator's
+             * FIFO-overflow fault fills the FIFO with copies of the latest sample). */
+            if (d->have_t && t <= t_run && have_sensor && buf[k].time_us <= sensor) {
+                tk[k] = (double)NAN;
+                continue;
+            }
+            sensor = buf[k].time_us;
+            have_sensor = true;
         } else {
             t = t_last - (double)(total - 1 - k) * d->period;
         }
-        if (spread) t = t_prev + (t_last - t_prev) * (double)(k + 1) / (double)total;
+        tk[k] = t;
+        if (t > t_run) t_run = t;
+        if (first == total) first = k;
+        nkeep++;
+    }
+    spread = nkeep > 0 && d->have_t && t_last > t_prev && tk[first] <= t_prev;
+    for (size_t k = 0; k < total && !d->done; k++) {
+        double t = tk[k];
+        if (isnan(t)) continue;
+        j++;
+        if (spread) t = t_prev + (t_last - t_prev) * (double)j / (double)nkeep;
         if (d->sim && t < d->tl0 - 1e-9) {
             /* Before row 0: a copy of the held first row that the part sampled while starting up, not data. */
             continue;
@@ -539,6 +574,10 @@ static void read_imu(orientd *d, double t_last)
             break;
         }
         process_sample(d, &buf[k], t);
+        if (buf[k].has_time) {
+            d->last_sensor_us = buf[k].time_us;
+            d->have_sensor_us = true;
+        }
     }
 }
 
