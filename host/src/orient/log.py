@@ -104,31 +104,27 @@ class LogWriter:
             while done < len(data):
                 done += os.write(self.fd, data[done:])
         except OSError as e:
-            # Keep only the complete lines that reached the disk.
-            keep = data[:done].rfind(b"\n") + 1
-            try:
-                os.ftruncate(self.fd, self.written + keep)
-                os.lseek(self.fd, self.written + keep, os.SEEK_SET)
-            except OSError:
-                pass
-            self.written += keep
-            self.lines_on_disk += data[:keep].count(b"\n")
+            self._keep_complete_lines(data, done)
             reason = "the disk is full" if e.errno in (errno.ENOSPC, errno.EDQUOT) else (e.strerror or str(e))
             self.error = f"writing {self.part} failed: {reason}; the log stops here"
             return
         except BaseException:
             # Ctrl-C / SIGTERM between two partial writes: cut back to the last complete line, then stop.
-            keep = data[:done].rfind(b"\n") + 1
-            try:
-                os.ftruncate(self.fd, self.written + keep)
-                os.lseek(self.fd, self.written + keep, os.SEEK_SET)
-            except OSError:
-                pass
-            self.written += keep
-            self.lines_on_disk += data[:keep].count(b"\n")
+            self._keep_complete_lines(data, done)
             raise
         self.written += done
         self.lines_on_disk += data.count(b"\n")
+
+    def _keep_complete_lines(self, data: bytes, done: int) -> None:
+        """After a write that stopped after `done` bytes of `data`: cut the file back to the last complete line."""
+        keep = data[:done].rfind(b"\n") + 1
+        try:
+            os.ftruncate(self.fd, self.written + keep)
+            os.lseek(self.fd, self.written + keep, os.SEEK_SET)
+        except OSError:
+            pass
+        self.written += keep
+        self.lines_on_disk += data[:keep].count(b"\n")
 
     @property
     def rows_on_disk(self) -> int:
