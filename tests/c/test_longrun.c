@@ -23,35 +23,7 @@
 
 #include "check.h"
 #include "orient.h"
-
-typedef struct { double w, x, y, z; } dquat;
-
-static dquat dq_mul(dquat a, dquat b)
-{
-    dquat r;
-    r.w = a.w * b.w - a.x * b.x - a.y * b.y - a.z * b.z;
-    r.x = a.w * b.x + a.x * b.w + a.y * b.z - a.z * b.y;
-    r.y = a.w * b.y - a.x * b.z + a.y * b.w + a.z * b.x;
-    r.z = a.w * b.z + a.x * b.y - a.y * b.x + a.z * b.w;
-    return r;
-}
-
-static dquat dq_normalize(dquat q)
-{
-    double n = sqrt(q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z);
-    q.w /= n, q.x /= n, q.y /= n, q.z /= n;
-    return q;
-}
-
-/* exp of the rotation vector th (rad): (cos(|th|/2), sin(|th|/2) th/|th|). */
-static dquat dq_exp(double x, double y, double z)
-{
-    double a = sqrt(x * x + y * y + z * z), k;
-    dquat r;
-    k = a > 1e-12 ? sin(a / 2) / a : 0.5 - a * a / 48;
-    r.w = cos(a / 2), r.x = k * x, r.y = k * y, r.z = k * z;
-    return r;
-}
+#include "dquat.h"
 
 /* v_body = q* (x) v_world (x) q */
 static void dq_rotate_inv(dquat q, const double v[3], double out[3])
@@ -97,27 +69,6 @@ static void body_rate(double t, double w[3])
     w[0] = env * 0.8 * sin(0.31 * t + 0.4);
     w[1] = env * 0.6 * sin(0.17 * t + 1.3) * cos(0.05 * t);
     w[2] = env * (0.9 * sin(0.23 * t) + 0.3 * sin(1.1 * t));
-}
-
-static dquat to_d(orient_quat q)
-{
-    dquat r;
-    r.w = (double)q.w, r.x = (double)q.x, r.y = (double)q.y, r.z = (double)q.z;
-    return r;
-}
-
-static double dq_norm(dquat q)
-{
-    return sqrt(q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z);
-}
-
-/* Angle of a^-1 (x) b, from atan2 of its vector and scalar parts (exact near 0, unlike acos of the dot). */
-static double angle_between(dquat a, dquat b)
-{
-    dquat ac = a, d;
-    ac.x = -ac.x, ac.y = -ac.y, ac.z = -ac.z;
-    d = dq_mul(ac, b);
-    return 2.0 * atan2(sqrt(d.x * d.x + d.y * d.y + d.z * d.z), fabs(d.w));
 }
 
 int main(int argc, char **argv)
@@ -173,7 +124,7 @@ int main(int argc, char **argv)
             if (n_nan++ == 0) fprintf(stderr, "first NaN at update %lld (t = %.2f s)\n", k, t);
             continue;
         }
-        norm = dq_norm(to_d(q));
+        norm = dq_norm(dq(q));
         if (fabs(norm - 1.0) > max_norm_dev) max_norm_dev = fabs(norm - 1.0);
         if (fabs(norm - 1.0) > 1e-6 && n_norm_bad++ == 0)
             fprintf(stderr, "first |q| off 1 by %.3g at update %lld\n", fabs(norm - 1.0), k);
@@ -182,7 +133,7 @@ int main(int argc, char **argv)
             if (fabs((double)b.y - bias[1]) > be) be = fabs((double)b.y - bias[1]);
             if (fabs((double)b.z - bias[2]) > be) be = fabs((double)b.z - bias[2]);
             if (be > max_bias_err) max_bias_err = be;
-            err = angle_between(dq_normalize(to_d(q)), truth);
+            err = dq_angle(dq_normalize(dq(q)), truth);
             if (err > max_err) max_err = err, t_max_err = t;
             sum_sq += err * err;
             nscored++;

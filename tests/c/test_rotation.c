@@ -22,6 +22,7 @@
 #include "orient/quat.h"
 #include "orient/vec3.h"
 #include "check.h"
+#include "dquat.h"
 #include "vecfile.h"
 
 #ifndef ORIENT_SOURCE_DIR
@@ -35,9 +36,6 @@
 typedef orient_real R;
 
 /* ---------- double-precision helpers (the test's own plain math, independent of the core) ---------- */
-typedef struct { double w, x, y, z; } dquat;
-
-static dquat dq(orient_quat q) { dquat r = {q.w, q.x, q.y, q.z}; return r; }
 static dquat dq4(const double *a) { dquat r = {a[0], a[1], a[2], a[3]}; return r; }
 static orient_quat fq4(const double *a) { return orient_quat_make((R)a[0], (R)a[1], (R)a[2], (R)a[3]); }
 static orient_vec3 fv3(const double *a) { return orient_vec3_make((R)a[0], (R)a[1], (R)a[2]); }
@@ -49,36 +47,6 @@ static orient_mat3 fm9(const double *a)
     return m;
 }
 
-static dquat dq_mul(dquat a, dquat b)
-{
-    dquat r;
-    r.w = a.w * b.w - a.x * b.x - a.y * b.y - a.z * b.z;
-    r.x = a.w * b.x + a.x * b.w + a.y * b.z - a.z * b.y;
-    r.y = a.w * b.y - a.x * b.z + a.y * b.w + a.z * b.x;
-    r.z = a.w * b.z + a.x * b.y - a.y * b.x + a.z * b.w;
-    return r;
-}
-static dquat dq_normalize(dquat q)
-{
-    double n = sqrt(q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z);
-    dquat r = {q.w / n, q.x / n, q.y / n, q.z / n};
-    return r;
-}
-static dquat dq_exp(double x, double y, double z)
-{
-    double th = sqrt(x * x + y * y + z * z);
-    double k = th > 0 ? sin(th / 2) / th : 0.5;
-    dquat r = {cos(th / 2), k * x, k * y, k * z};
-    return r;
-}
-static double dq_norm(dquat q) { return sqrt(q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z); }
-/* Angle of the rotation between two (not necessarily unit) quaternions, accurate at 0 and pi. */
-static double dq_angle(dquat a, dquat b)
-{
-    dquat c = {a.w, -a.x, -a.y, -a.z};
-    dquat r = dq_mul(c, b);
-    return 2 * atan2(sqrt(r.x * r.x + r.y * r.y + r.z * r.z), fabs(r.w));
-}
 /* Rz(yaw) Ry(pitch) Rx(roll) and Rz(a) Rx(b) Rz(c) in double, from elementary quaternions. */
 static dquat dq_rpy(double roll, double pitch, double yaw)
 {
