@@ -558,7 +558,9 @@ static void read_imu(orientd *d, double t_last)
         if (first == total) first = k;
         nkeep++;
     }
-    spread = nkeep > 0 && d->have_t && t_last > t_prev && tk[first] <= t_prev;
+    /* Compared at the wire's resolution (1 us): a sample a few ns after the last one would go out with the same
+     * timestamp_us. */
+    spread = nkeep > 0 && d->have_t && t_last > t_prev + 2e-6 && tk[first] < t_prev + 1e-6;
     for (size_t k = 0; k < total && !d->done; k++) {
         double t = tk[k];
         if (isnan(t)) continue;
