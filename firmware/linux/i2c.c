@@ -136,12 +136,46 @@ static int smbus_write(orient_i2c *b, uint8_t addr, uint8_t reg, const uint8_t *
 }
 
 /* --------------------------------------------------------------------------------------------- bus callbacks */
-static int bus_read(void *handle, uint8_t addr, uint8_t reg, uint8_t *data, size_t len)
+/* One register transfer: a read into rd, or a write from wr, of len bytes. */
+typedef struct {
+    uint8_t *rd;
+    const uint8_t *wr;
+    size_t len;
+} xfer;
+
+static int xfer_once(orient_i2c *b, uint8_t addr, uint8_t reg, const xfer *x)
 {
-    orient_i2c *b = handle;
+    if (b->smbus) return x->rd ? smbus_read(b, addr, reg, x->rd, x->len) : smbus_write(b, addr, reg, x->wr, x->len);
+    if (x->rd) { /* combined write-read: register address, repeated start, read */
+        uint8_t r = reg;
+        struct i2c_msg msgs[2];
+        msgs[0].addr = addr;
+        msgs[0].flags = 0;
+        msgs[0].len = 1;
+        msgs[0].buf = &r;
+        msgs[1].addr = addr;
+        msgs[1].flags = I2C_M_RD;
+        msgs[1].len = (uint16_t)x->len;
+        msgs[1].buf = x->rd;
+        return rdwr(b, msgs, 2);
+    }
+    uint8_t buf[ORIENT_I2C_MAX_XFER + 1];
+    struct i2c_msg msg;
+    buf[0] = reg;
+    memcpy(buf + 1, x->wr, x->len);
+    msg.addr = addr;
+    msg.flags = 0;
+    msg.len = (uint16_t)(x->len + 1);
+    msg.buf = buf;
+    return rdwr(b, &msg, 1);
+}
+
+/* A transfer tried at most 1 + ORIENT_I2C_RETRIES times; the last failure is kept for orient_i2c_error. */
+static int xfer_retry(orient_i2c *b, uint8_t addr, uint8_t reg, const xfer *x, const char *what)
+{
     int err = EINVAL;
-    if (b->fd < 0 || len == 0 || len > ORIENT_I2C_MAX_XFER || addr > 0x7F) {
-        set_error(b, addr, reg, "read", EINVAL);
+    if (b->fd < 0 || x->len == 0 || x->len > ORIENT_I2C_MAX_XFER || addr > 0x7F) {
+        set_error(b, addr, reg, what, EINVAL);
         b->errors++;
         return ORIENT_EINVAL;
     }
@@ -151,63 +185,25 @@ static int bus_read(void *handle, uint8_t addr, uint8_t reg, uint8_t *data, size
             short_pause();
         }
         errno = 0;
-        if (b->smbus) {
-            err = smbus_read(b, addr, reg, data, len);
-        } else {
-            uint8_t r = reg;
-            struct i2c_msg msgs[2];
-            msgs[0].addr = addr;
-            msgs[0].flags = 0;
-            msgs[0].len = 1;
-            msgs[0].buf = &r;
-            msgs[1].addr = addr;
-            msgs[1].flags = I2C_M_RD;
-            msgs[1].len = (uint16_t)len;
-            msgs[1].buf = data;
-            err = rdwr(b, msgs, 2);
-        }
+        err = xfer_once(b, addr, reg, x);
         if (!err) return ORIENT_OK;
         if (err == EOPNOTSUPP || err == EINVAL) break; /* retrying cannot help */
     }
-    set_error(b, addr, reg, "read", err);
+    set_error(b, addr, reg, what, err);
     b->errors++;
     return ORIENT_EBUS;
 }
 
+static int bus_read(void *handle, uint8_t addr, uint8_t reg, uint8_t *data, size_t len)
+{
+    xfer x = {data, NULL, len};
+    return xfer_retry(handle, addr, reg, &x, "read");
+}
+
 static int bus_write(void *handle, uint8_t addr, uint8_t reg, const uint8_t *data, size_t len)
 {
-    orient_i2c *b = handle;
-    uint8_t buf[ORIENT_I2C_MAX_XFER + 1];
-    int err = EINVAL;
-    if (b->fd < 0 || len == 0 || len > ORIENT_I2C_MAX_XFER || addr > 0x7F) {
-        set_error(b, addr, reg, "write", EINVAL);
-        b->errors++;
-        return ORIENT_EINVAL;
-    }
-    buf[0] = reg;
-    memcpy(buf + 1, data, len);
-    for (int attempt = 0; attempt <= ORIENT_I2C_RETRIES; attempt++) {
-        if (attempt > 0) {
-            b->retries++;
-            short_pause();
-        }
-        errno = 0;
-        if (b->smbus) {
-            err = smbus_write(b, addr, reg, data, len);
-        } else {
-            struct i2c_msg msg;
-            msg.addr = addr;
-            msg.flags = 0;
-            msg.len = (uint16_t)(len + 1);
-            msg.buf = buf;
-            err = rdwr(b, &msg, 1);
-        }
-        if (!err) return ORIENT_OK;
-        if (err == EOPNOTSUPP || err == EINVAL) break;
-    }
-    set_error(b, addr, reg, "write", err);
-    b->errors++;
-    return ORIENT_EBUS;
+    xfer x = {NULL, data, len};
+    return xfer_retry(handle, addr, reg, &x, "write");
 }
 
 static void bus_delay(void *handle, uint32_t us)
