@@ -538,6 +538,22 @@ def test_mounting_and_calibration_flags(trace3):
     assert np.allclose(a2, np.stack([-a0[:, 1], 2 * a0[:, 0], a0[:, 2]], axis=1), atol=1e-4)
 
 
+def _run_with_commands(argv, commands):
+    """Run orientd with commands already in its stdin pipe when it starts, so --fast cannot replay part of the
+    trace before it reads them (with input= the write races the replay: on a slow machine a calibration started a
+    second late)."""
+    rfd, wfd = os.pipe()
+    try:
+        os.write(wfd, commands)  # a few frames: far below the pipe's capacity
+        os.close(wfd)
+        wfd = -1
+        return subprocess.run(argv, stdin=rfd, capture_output=True, timeout=60)
+    finally:
+        os.close(rfd)
+        if wfd >= 0:
+            os.close(wfd)
+
+
 def test_calibrate_gyro_command_on_stdin(tmp):
     """Commands also come on stdin with --port -: CALIBRATE_GYRO at rest measures the bias, replies with it when
     the window ends, and the gyro offset then removes it from every sample."""
@@ -551,11 +567,12 @@ def test_calibrate_gyro_command_on_stdin(tmp):
                         "5", "--gyro-bias", "%g,%g,%g" % bias, "-o", str(path)]) in (0, None)
     enc = P.Encoder(seq=77)
     cmd = enc.command(P.CMD_CALIBRATE_GYRO, struct.pack("<f", 1.0)) + enc.command(P.CMD_SET_MODE, b"\x02")
-    p = subprocess.run([str(ORIENTD), "--imu", "sim", "--trace", str(path), "--port", "-", "--fast", "--samples"],
-                       input=cmd, capture_output=True, timeout=60)
+    p = _run_with_commands([str(ORIENTD), "--imu", "sim", "--trace", str(path), "--port", "-", "--fast", "--samples"],
+                           cmd)
     assert p.returncode == 0, p.stderr.decode()
     _, msgs = decode(p.stdout)
     replies = {r.cmd_seq: r for r in by_type(msgs, P.Reply)}
+    assert replies[78].seq < 10, "the commands were not read at the start of the stream"
     assert replies[78].status == 4  # BUSY: the calibration was running when it arrived
     r = replies[77]
     assert r.ok and r.cmd == P.CMD_CALIBRATE_GYRO
@@ -693,10 +710,8 @@ def test_calibrate_gyro_fails_on_slow_rotation(tmp):
     _imusim(["generate", "constant_rate", "--param", "dps=5", "--preset", "mpu9250", "--rate", "200", "--duration",
              "2", "--seed", "1", "-o", str(path)])
     enc = P.Encoder(seq=90)
-    # --realtime: the command surely arrives while the trace runs (with --fast a 2 s trace can be over first).
-    p = subprocess.run([str(ORIENTD), "--imu", "sim", "--trace", str(path), "--port", "-", "--realtime"],
-                       input=enc.command(P.CMD_CALIBRATE_GYRO, struct.pack("<f", 1.0)), capture_output=True,
-                       timeout=60)
+    p = _run_with_commands([str(ORIENTD), "--imu", "sim", "--trace", str(path), "--port", "-", "--fast"],
+                           enc.command(P.CMD_CALIBRATE_GYRO, struct.pack("<f", 1.0)))
     assert p.returncode == 0, p.stderr.decode()
     _, msgs = decode(p.stdout)
     r = [m for m in by_type(msgs, P.Reply) if m.cmd_seq == 90]
