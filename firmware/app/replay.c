@@ -1,5 +1,6 @@
 /*
- * replay.c - `orientd --replay TRACE|- [--mode gyro|6d|9d] [--integrator euler|exp|exp-coning] [--max-gap S]`
+ * replay.c - `orientd --replay TRACE|- [--mode gyro|6d|9d] [--integrator euler|exp|exp-coning] [--max-gap S]
+ *            [--latency S] [--set NAME=VALUE]...` (--set: any estimator setting by name, see ahrs_params.h)
  *
  * Runs the estimator over a trace (../shared/CONVENTIONS.md, "Replay contract") and writes CSV to stdout:
  *   t,qw,qx,qy,qz,bx,by,bz,incl_std,heading_std,flags
@@ -14,6 +15,7 @@
 
 #include "orient/ahrs.h"
 #include "orient/quat.h"
+#include "ahrs_params.h"
 #include "replay.h"
 #include "trace.h"
 
@@ -21,7 +23,7 @@ static int usage(const char *why)
 {
     fprintf(stderr,
             "orientd: %s\nusage: orientd --replay TRACE|- [--mode gyro|6d|9d] [--integrator euler|exp|exp-coning] "
-            "[--max-gap S] [--latency S]\n",
+            "[--max-gap S] [--latency S] [--set NAME=VALUE]...\n",
             why);
     return 2;
 }
@@ -105,6 +107,10 @@ int orientd_replay_main(int argc, char **argv)
                 return usage("--latency must be a number of seconds in [0, 1]");
             }
             settings.latency = (orient_real)l;
+        } else if (strcmp(a, "--set") == 0) {
+            if (i + 1 >= argc) return usage("--set needs NAME=VALUE (an estimator setting)");
+            char msg[1200];
+            if (orientd_ahrs_param_set(&settings, argv[++i], msg, sizeof msg) != 0) return usage(msg);
         } else {
             char msg[160];
             snprintf(msg, sizeof msg, "unknown argument for --replay: %.100s", a);

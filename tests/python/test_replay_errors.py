@@ -3,6 +3,7 @@
 Drives the built binary ($ORIENT_BUILD_DIR/orientd, default <repo>/build/orientd) the way a user would, so this covers
 the trace reader (firmware/app/trace.c) and the replay tool's handling of its errors together.
 """
+import math
 import os
 import subprocess
 from pathlib import Path
@@ -113,3 +114,49 @@ def test_well_formed_trace_still_replays(tmp_path):
         out = proc.stdout.decode().strip().splitlines()
         assert out[0].startswith("t,qw,qx,qy,qz")
         assert len(out) == 4
+
+
+@pytest.mark.parametrize(
+    "assignment, words",
+    [
+        ("no_such_setting=1", "unknown estimator setting 'no_such_setting'"),
+        ("tau_acc", "NAME=VALUE"),
+        ("=3", "NAME=VALUE"),
+        ("tau_acc=fast", "'fast' is not a number"),
+        ("tau_acc=nan", "is not a number"),
+        ("tau_acc=-1", "outside"),
+        ("bias_decim=2.5", "not a whole number"),
+    ],
+)
+def test_bad_set_argument(assignment, words):
+    """--set NAME=VALUE names an estimator setting; a bad one is a usage error (exit 2) that says what is wrong."""
+    proc = run(["--replay", "-", "--set", assignment], stdin_text=HDR + ROW0)
+    err = proc.stderr.decode()
+    assert proc.returncode == 2, err
+    assert words in err.splitlines()[0], err
+    assert proc.stdout == b""
+
+
+def test_set_changes_the_estimator(tmp_path):
+    """--set reaches the estimator: after the accelerometer tilts by 30 deg (the gyro still), the estimate follows at
+    the rate the accelerometer time constants say."""
+    level, tilted = "0,9.81", f"{9.81 * 0.5:.4f},{9.81 * 0.8660254:.4f}"
+    rows = [HDR] + [f"{i * 0.01:.2f},0,0,0,0,{level if i < 300 else tilted}\n" for i in range(1000)]
+    path = tmp_path / "tilt.csv"
+    path.write_text("".join(rows))
+
+    def last_w(*extra):
+        proc = run(["--replay", str(path), "--mode", "6d", *extra])
+        assert proc.returncode == 0, proc.stderr.decode()
+        return [float(x) for x in proc.stdout.decode().strip().splitlines()[-1].split(",")[1:5]]
+
+    def tilt_deg(q):
+        return math.degrees(2 * math.asin(min(1.0, math.hypot(q[1], q[2]))))
+
+    # still, so after 0.5 s it is rest again, where tau_acc_rest (default 10 s) applies
+    default, same = last_w(), last_w("--set", "tau_acc_rest=10")
+    fast = last_w("--set", "tau_acc=0.5", "--set", "tau_acc_rest=0.5")
+    assert same == default
+    assert 29 < tilt_deg(fast) <= 30.5, tilt_deg(fast)
+    assert tilt_deg(default) < tilt_deg(fast) - 5, (tilt_deg(default), tilt_deg(fast))
+    assert run(["--replay", str(path), "--set", "mag_delay_comp=true"]).returncode == 0

@@ -5,8 +5,8 @@
  * doi:10.1016/j.inffus.2022.10.014): accelerometer low-pass filtered in an almost-inertial frame, rest
  * detection for bias estimation, in-motion bias estimation from the inclination corrections, magnetic
  * disturbance detection on field norm and dip. The formulation is leaner: first-order filter stages (gain
- * dt / (tau + dt), valid for any dt, so jitter and changed rates need no recomputed coefficients), a scalar
- * least-mean-squares bias update at a decimated rate instead of a 3x3 Kalman filter, and a heading correction
+ * dt / (tau + dt), valid for any dt, so jitter and changed rates need no recomputed coefficients), the in-motion
+ * bias Kalman filter run at a decimated rate with a 2-row measurement (a 2x2 inverse), and a heading correction
  * kept as a quaternion. Added: online hard-iron estimation from gyro-aided sample pairs (a magnet fixed to the
  * sensor), in-motion estimation of the gyro's scale-factor and cross-axis errors in the same loop as the bias,
  * and an optional output prediction over the sensor's delay (settings.latency, off by default).
@@ -34,9 +34,17 @@ const orient_ahrs_settings orient_ahrs_default_settings = {
     .gravity = OR_R(9.81),
     .bias_clip = OR_R(0.06), /* 3.4 deg/s */
     .tau_bias_rest = OR_R(10.0),
-    .tau_bias_motion = OR_R(2.0), /* 4 s gains 0.05 deg in BROAD 9D but costs 11 % in simulated 6D */
-    .bias_decim = 4,
-    .bias_motion_noise = OR_R(0.02),
+    /* In-motion bias Kalman filter: while the bias is unknown its gain is limited only by the low-pass the
+     * measurement comes through; it settles at a 4 s time constant. With VQF's values (0.5 deg/s, 0.1 deg/s,
+     * 100 s) BROAD 6D is 0.584 deg and simulated 6D 1.83 deg; with these 0.519 and 1.24 (a scalar LMS step with
+     * a 2 s time constant before: 0.521 and 1.40; bench/bench_broad.py, bench/bench_sim_accuracy.py). */
+    .bias_sigma_init = OR_R(0.005),     /* 0.29 deg/s */
+    .bias_sigma_motion = OR_R(0.0002), /* 0.011 deg/s */
+    .tau_bias_motion = OR_R(4.0),
+    .bias_decim = 5, /* 4 costs 4 % more per update for the same scores */
+    .bias_motion_noise = OR_R(0.01),
+    /* 0 -> 0.1: simulated 9D total 3.52 -> 2.23 deg (hand-held 11.1 -> 3.3), 6D 1.07 -> 1.24; BROAD 9D 1.57 -> 1.59 */
+    .bias_vertical_factor = OR_R(0.1),
     .tau_bias_var = OR_R(1.0),
     .tau_bias_mag = OR_R(0.0),
     /* MEMS gyros' sensitivity is specified to +-1..3% and their cross-axis sensitivity to +-1..2% (MPU-9250 datasheet
@@ -87,6 +95,21 @@ static bool finite3(const orient_vec3 *v)
     return isfinite(v->x) && isfinite(v->y) && isfinite(v->z);
 }
 
+static void bias_p_reset(orient_ahrs *e)
+{
+    orient_real p0 = e->s.bias_sigma_init * e->s.bias_sigma_init;
+    for (int i = 0; i < 6; i++) {
+        e->bias_p[i] = 0;
+    }
+    e->bias_p[0] = e->bias_p[3] = e->bias_p[5] = p0;
+}
+
+/* Mean variance of the bias components (uncertainty output). */
+static orient_real bias_var_mean(const orient_ahrs *e)
+{
+    return (e->bias_p[0] + e->bias_p[3] + e->bias_p[5]) / 3;
+}
+
 static void reset_orientation(orient_ahrs *e)
 {
     e->g = orient_quat_identity();
@@ -127,7 +150,7 @@ void orient_ahrs_init(orient_ahrs *ahrs, const orient_ahrs_settings *settings, o
     for (int i = 0; i < 9; i++) {
         e->gm[i] = 0;
     }
-    e->bias_var = e->s.bias_clip * e->s.bias_clip;
+    bias_p_reset(e);
     e->mag_ref_norm = 0;
     e->mag_ref_dip = 0;
     e->mag_cand_norm = -1;
@@ -234,20 +257,28 @@ static void rest_update(orient_ahrs *e, orient_vec3 gyr, const orient_vec3 *acc,
          * seen through white noise of density N: one sample of the low-passed gyro counts as a measurement of
          * variance N^2 / dt, so a poorly known bias (start, after motion) is averaged in within a fraction of
          * a second rather than tau_bias_rest; the gain never drops below dt / tau_bias_rest (a bias that drifts). */
-        orient_real rm = s->gyr_noise * s->gyr_noise / dt;
-        orient_real kb = e->bias_var / (e->bias_var + rm), kmin = gain(dt, s->tau_bias_rest);
-        if (!(kb > kmin)) {
-            kb = kmin;
-        }
-        e->bias.x += kb * clampr(e->rest_gyr_lp.x - e->bias.x, s->bias_clip);
-        e->bias.y += kb * clampr(e->rest_gyr_lp.y - e->bias.y, s->bias_clip);
-        e->bias.z += kb * clampr(e->rest_gyr_lp.z - e->bias.z, s->bias_clip);
+        orient_real rm = s->gyr_noise * s->gyr_noise / dt, kmin = gain(dt, s->tau_bias_rest);
         /* floor: the variance of a tau-average of white noise, N^2 / (2 tau) */
         orient_real vmin = s->gyr_noise * s->gyr_noise / (2 * s->tau_bias_rest);
-        e->bias_var -= kb * e->bias_var;
-        if (e->bias_var < vmin) {
-            e->bias_var = vmin;
-        }
+        orient_real *P = e->bias_p; /* packed: 00 01 02 11 12 22 */
+        orient_real kx = P[0] / (P[0] + rm), ky = P[3] / (P[3] + rm), kz = P[5] / (P[5] + rm);
+        kx = kx > kmin ? kx : kmin;
+        ky = ky > kmin ? ky : kmin;
+        kz = kz > kmin ? kz : kmin;
+        e->bias.x += kx * clampr(e->rest_gyr_lp.x - e->bias.x, s->bias_clip);
+        e->bias.y += ky * clampr(e->rest_gyr_lp.y - e->bias.y, s->bias_clip);
+        e->bias.z += kz * clampr(e->rest_gyr_lp.z - e->bias.z, s->bias_clip);
+        /* covariance: (I - K) P (I - K) + K R K with K diagonal (exact on the diagonal) */
+        orient_real cx = OR_R(1.0) - kx, cy = OR_R(1.0) - ky, cz = OR_R(1.0) - kz;
+        P[0] *= cx;
+        P[3] *= cy;
+        P[5] *= cz;
+        P[1] *= cx * cy;
+        P[2] *= cx * cz;
+        P[4] *= cy * cz;
+        P[0] = P[0] > vmin ? P[0] : vmin;
+        P[3] = P[3] > vmin ? P[3] : vmin;
+        P[5] = P[5] > vmin ? P[5] : vmin;
     }
 }
 
@@ -287,11 +318,11 @@ static void integrate(orient_ahrs *e, orient_vec3 w, orient_real dt)
 }
 
 /*
- * In-motion gyro bias estimation from the inclination corrections (VQF's idea, Laidig & Seel 2023, section 3.3,
- * with a scalar least-mean-squares gain instead of its 3x3 Kalman filter). A bias error d drifts the 6D frame
- * at R d (R: body -> earth); the correction that the accelerometer keeps applying is that drift seen through
- * the same low-pass as the accelerometer: c/T = -LP(R (b - b_est)). So y = -c/T + LP(R b_est) = LP(R) b, a
- * linear measurement of b in its horizontal (x, y) rows. Run every bias_decim samples on the summed
+ * In-motion gyro bias estimation from the inclination corrections (VQF's idea, Laidig & Seel 2023, section 3.3:
+ * a 3-state Kalman filter; its vertical pseudo-measurement here only shapes the covariance). A bias error d
+ * drifts the 6D frame at R d (R: body -> earth); the correction that the accelerometer keeps applying is that
+ * drift seen through the same low-pass as the accelerometer: c/T = -LP(R (b - b_est)). So y = -c/T + LP(R b_est)
+ * = LP(R) b, a linear measurement of b in its horizontal (x, y) rows. Run every bias_decim samples on the summed
  * corrections (the low-pass spans seconds; this keeps the cost per sample low).
  * Scale-factor and cross-axis errors drift the frame the same way: with the rate used w = u + M u, an error dM of
  * the correction matrix drifts it at -R dM u, so the same innovation also measures M through the regressor
@@ -354,6 +385,15 @@ static void motion_bias_update(orient_ahrs *e, orient_quat c, orient_real dt)
         e->bm_lp1[i] += k * (r[i] - e->bm_lp1[i]);
         e->bm_lp[i] += k * (e->bm_lp1[i] - e->bm_lp[i]);
     }
+    /* Kalman prediction: the bias is a random walk that raises the variance by sigma_motion^2 per forgetting time
+     * (VQF's choice), up to the prior */
+    orient_real sm2 = s->bias_sigma_motion * s->bias_sigma_motion, p0 = s->bias_sigma_init * s->bias_sigma_init;
+    orient_real tf = s->tau_bias_motion;
+    orient_real *P = e->bias_p; /* packed: 00 01 02 11 12 22 */
+    orient_real v = sm2 * T / tf;
+    P[0] += P[0] < p0 ? v : OR_R(0.0);
+    P[3] += P[3] < p0 ? v : OR_R(0.0);
+    P[5] += P[5] < p0 ? v : OR_R(0.0);
     if (e->rest) {
         return; /* the rest estimator is better while still */
     }
@@ -372,15 +412,65 @@ static void motion_bias_update(orient_ahrs *e, orient_quat c, orient_real dt)
     }
     ex = clampr(ex, lim);
     ey = clampr(ey, lim);
-    /* gain scaled down while the disagreement is large and erratic (translation: the corrections follow the
-     * low-passed linear acceleration, not the gyro) - a scalar stand-in for a Kalman gain with measured noise */
+    /* measurement noise raised while the disagreement is large and erratic (translation: the corrections follow
+     * the low-passed linear acceleration, not the gyro). Its base value makes the settled variance sigma_motion^2
+     * and the settled gain T / tau_bias_motion (VQF's construction, Laidig & Seel 2023 section 3.3). */
     orient_real e2 = (ex * ex + ey * ey) / 2;
     e->bm_var += gain(T, s->tau_bias_var) * (e2 - e->bm_var);
     orient_real n0 = s->bias_motion_noise * s->bias_motion_noise;
-    orient_real mu = T / s->tau_bias_motion * n0 / (n0 + e->bm_var);
-    e->bias.x = clampr(b.x + mu * (L[0] * ex + L[3] * ey), lim);
-    e->bias.y = clampr(b.y + mu * (L[1] * ex + L[4] * ey), lim);
-    e->bias.z = clampr(b.z + mu * (L[2] * ex + L[5] * ey), lim);
+    orient_real w = (sm2 * tf / T + sm2) * (OR_R(1.0) + e->bm_var / n0);
+    /* K = P H^T (H P H^T + W)^-1 with H the two low-passed rows of R (2 x 3) */
+    const orient_real *h0 = &L[0], *h1 = &L[3];
+    const orient_real ph0[3] = {P[0] * h0[0] + P[1] * h0[1] + P[2] * h0[2], P[1] * h0[0] + P[3] * h0[1] + P[4] * h0[2],
+                                P[2] * h0[0] + P[4] * h0[1] + P[5] * h0[2]};
+    const orient_real ph1[3] = {P[0] * h1[0] + P[1] * h1[1] + P[2] * h1[2], P[1] * h1[0] + P[3] * h1[1] + P[4] * h1[2],
+                                P[2] * h1[0] + P[4] * h1[1] + P[5] * h1[2]};
+    orient_real s00 = h0[0] * ph0[0] + h0[1] * ph0[1] + h0[2] * ph0[2];
+    orient_real s01 = h0[0] * ph1[0] + h0[1] * ph1[1] + h0[2] * ph1[2];
+    orient_real s11 = h1[0] * ph1[0] + h1[1] * ph1[1] + h1[2] * ph1[2];
+    orient_real vh = (s00 + s11) / 2; /* what the bias uncertainty adds to the innovation (for the scale loop) */
+    s00 += w;
+    s11 += w;
+    orient_real det = s00 * s11 - s01 * s01;
+    if (!(det > OR_R(0.0))) {
+        return;
+    }
+    orient_real i00 = s11 / det, i01 = -s01 / det, i11 = s00 / det;
+    orient_real k0[3], k1[3];
+    for (int i = 0; i < 3; i++) {
+        k0[i] = ph0[i] * i00 + ph1[i] * i01;
+        k1[i] = ph0[i] * i01 + ph1[i] * i11;
+    }
+    e->bias.x = clampr(b.x + k0[0] * ex + k1[0] * ey, lim);
+    e->bias.y = clampr(b.y + k0[1] * ex + k1[1] * ey, lim);
+    e->bias.z = clampr(b.z + k0[2] * ex + k1[2] * ey, lim);
+    /* P -= K H P = K0 (P h0)^T + K1 (P h1)^T (symmetric) */
+    P[0] -= k0[0] * ph0[0] + k1[0] * ph1[0];
+    P[1] -= k0[0] * ph0[1] + k1[0] * ph1[1];
+    P[2] -= k0[0] * ph0[2] + k1[0] * ph1[2];
+    P[3] -= k0[1] * ph0[1] + k1[1] * ph1[1];
+    P[4] -= k0[1] * ph0[2] + k1[1] * ph1[2];
+    P[5] -= k0[2] * ph0[2] + k1[2] * ph1[2];
+    if (s->bias_vertical_factor > OR_R(0.0)) {
+        /* the world-vertical component of the bias is seen only through tilts of the body, where non-gravity
+         * accelerations leak in most: a pseudo-measurement "unchanged" with variance w / factor keeps its gain
+         * down (VQF's vertical forgetting, in covariance form): P -= P h2 h2^T P / (h2^T P h2 + w / factor),
+         * h2 the vertical row of R (not low-passed: it only shapes the covariance) */
+        const orient_real h2[3] = {2 * (q.x * q.z - q.w * q.y), 2 * (q.y * q.z + q.w * q.x), 1 - 2 * (xx + yy)};
+        const orient_real ph2[3] = {P[0] * h2[0] + P[1] * h2[1] + P[2] * h2[2],
+                                    P[1] * h2[0] + P[3] * h2[1] + P[4] * h2[2],
+                                    P[2] * h2[0] + P[4] * h2[1] + P[5] * h2[2]};
+        orient_real s2 = h2[0] * ph2[0] + h2[1] * ph2[1] + h2[2] * ph2[2] + w / s->bias_vertical_factor;
+        if (s2 > OR_R(0.0)) {
+            orient_real is2 = OR_R(1.0) / s2;
+            P[0] -= ph2[0] * ph2[0] * is2;
+            P[1] -= ph2[0] * ph2[1] * is2;
+            P[2] -= ph2[0] * ph2[2] * is2;
+            P[3] -= ph2[1] * ph2[1] * is2;
+            P[4] -= ph2[1] * ph2[2] * is2;
+            P[5] -= ph2[2] * ph2[2] * is2;
+        }
+    }
     if (nr == 28) {
         orient_real pw = 0; /* power of one row's regressor: |R_j|^2 |w|^2 = |w|^2 (averaged over the two rows) */
         for (int i = 8; i < 26; i++) {
@@ -388,16 +478,13 @@ static void motion_bias_update(orient_ahrs *e, orient_quat c, orient_real dt)
         }
         pw /= 2;
         /* ... and held back while the bias itself is still poorly known (a bias error would be taken for a scale
-         * error): weighted by rb^2 / (rb^2 + bias variance), rb^2 being the variance the motion loop settles at */
-        orient_real rb2 = s->acc_dir_noise * s->acc_dir_noise / (s->tau_acc * s->tau_acc);
+         * error): weighted by sigma_motion^2 / (sigma_motion^2 + vh), 1/2 once the bias has settled */
         orient_real ms = T / s->tau_scale * n0 / (n0 + e->bm_var) / (pw + s->scale_min_rate * s->scale_min_rate) *
-                         rb2 / (rb2 + e->bias_var);
+                         sm2 / (sm2 + vh);
         for (int i = 0; i < 9; i++) {
             e->gm[i] = clampr(e->gm[i] - ms * (L[8 + i] * ex + L[17 + i] * ey), i % 4 ? s->cross_clip : s->scale_clip);
         }
     }
-    orient_real rb = s->acc_dir_noise / s->tau_acc;
-    e->bias_var += mu * (rb * rb - e->bias_var);
 }
 
 static void acc_update(orient_ahrs *e, orient_vec3 acc, orient_real dt)
@@ -753,7 +840,7 @@ uint32_t orient_ahrs_update(orient_ahrs *ahrs, double t, orient_vec3 gyr, const 
         rest_update(e, gyr, acc, dt);
         if (!gap) {
             integrate(e, e->last_w, dt);
-            orient_real q = s->gyr_noise * s->gyr_noise * dt + e->bias_var * dt * dt;
+            orient_real q = s->gyr_noise * s->gyr_noise * dt + bias_var_mean(e) * dt * dt;
             e->var_incl += q;
             e->var_head += q;
         }

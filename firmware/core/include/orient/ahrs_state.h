@@ -11,8 +11,9 @@
  * The accelerometer is low-pass filtered in frame I (first-order, time constant tau_acc), where gravity is
  * constant and non-gravity accelerations average out (velocity stays bounded); a is then set so that the
  * filtered vector points up. The gyro bias is learned at rest (filtered gyro, Kalman gain from the noise density)
- * and in motion (from the corrections the accelerometer keeps having to apply); the same in-motion loop learns a
- * correction matrix M for the gyro's scale-factor and cross-axis errors (the rate integrated is u + M u).
+ * and in motion (a Kalman filter on the corrections the accelerometer keeps having to apply); the in-motion loop
+ * also learns a correction matrix M for the gyro's scale-factor and cross-axis errors (the rate integrated is
+ * u + M u).
  * Everything is plain data of fixed size; no pointers, so a state can be copied.
  */
 #ifndef ORIENT_AHRS_STATE_H
@@ -39,9 +40,15 @@ typedef struct {
     /* bias estimation */
     orient_real bias_clip;     /* rad/s; bias estimate and its per-update disagreement are clipped to this */
     orient_real tau_bias_rest; /* s; time constant of the bias filter while at rest */
-    orient_real tau_bias_motion; /* s; time constant of the in-motion bias loop (from inclination corrections) */
+    /* in-motion bias: a Kalman filter on the inclination corrections (3 states, covariance bias_p) */
+    orient_real bias_sigma_init;   /* rad/s; prior std of each bias component, also the ceiling its std grows to */
+    orient_real bias_sigma_motion; /* rad/s; std the in-motion estimate settles at in a well-excited direction */
+    orient_real tau_bias_motion; /* s; forgetting time: the settled filter's time constant in such a direction
+                                  * (faster while the bias is uncertain: about tau * (sigma_motion/sigma_init)^2) */
     int bias_decim;            /* the in-motion bias update runs every bias_decim accelerometer samples */
-    orient_real bias_motion_noise; /* rad/s; disagreement level at which the in-motion bias gain is halved */
+    orient_real bias_motion_noise; /* rad/s; disagreement level at which the measurement noise is doubled */
+    orient_real bias_vertical_factor; /* weight of a pseudo-measurement that holds the world-vertical bias component
+                                       * (relative to the horizontal ones); 0 = off */
     orient_real tau_bias_var;  /* s; averaging time of that disagreement */
     orient_real tau_bias_mag;  /* s; time constant of the vertical bias loop (from heading corrections); 0 = off */
     /* in-motion gyro scale-factor and cross-axis estimation, in the in-motion bias loop; tau_scale 0 = off */
@@ -111,7 +118,7 @@ typedef struct {
     /* bias */
     orient_vec3 bias;
     orient_real gm[9];         /* gyro correction matrix (row-major): the rate used is u + M u, u = gyr - bias */
-    orient_real bias_var;      /* rad^2/s^2, variance of each bias component (uncertainty output) */
+    orient_real bias_p[6];     /* rad^2/s^2, covariance of the bias estimate, packed symmetric: 00 01 02 11 12 22 */
     /* magnetometer */
     orient_real mag_n;         /* samples used for the heading (1/n gain at start), capped */
     orient_real mag_ref_norm, mag_ref_dip;
