@@ -1,6 +1,7 @@
 /*
  * test_ahrs.c - unit tests of the attitude estimator (orient/ahrs.h): integration step, gaps, bad input,
- * initialization, rest detection and bias estimation, acceleration and magnetic disturbance rejection,
+ * initialization, rest detection and bias estimation, acceleration and magnetic disturbance rejection (also
+ * during the heading filter's fast start),
  * a slower magnetometer, state size, finite unit output.
  */
 #include <math.h>
@@ -252,6 +253,24 @@ static void test_mag_disturbance_and_recovery(void)
     CHECK(si > 0 && si < OR_R(0.05) && sh > 0 && sh < OR_R(0.1));
 }
 
+/* A magnet brought near before the heading filter has finished its fast start (the first tau_mag seconds average
+ * every heading with a 1/n gain): once a reference field exists, disturbed samples stay out of that average. */
+static void test_mag_disturbance_during_start(void)
+{
+    orient_ahrs e;
+    orient_ahrs_init(&e, NULL, ORIENT_MODE_9D);
+    uint32_t any = 0, last = 0;
+    run_mag_scenario(&e, 0, 10, 30, v3(0, 0, 0), 1, &any, &last); /* the reference is set after mag_new_first_t */
+    CHECK(!(last & ORIENT_AHRS_MAG_REJECTED));
+    any = 0;
+    double worst = run_mag_scenario(&e, 10, 20, 30, v3(25, 0, 0), 1, &any, &last);
+    CHECK(any & ORIENT_AHRS_MAG_REJECTED);
+    CHECK_MSG(worst < 1.0, "heading error during a disturbance in the first tau_mag seconds: %g deg", worst);
+    worst = run_mag_scenario(&e, 20, 40, 30, v3(0, 0, 0), 1, &any, &last);
+    CHECK(!(last & ORIENT_AHRS_MAG_REJECTED));
+    CHECK_MSG(worst < 1.0, "heading error after it: %g deg", worst);
+}
+
 static void test_slow_magnetometer(void)
 {
     /* magnetometer at a tenth of the gyro rate: heading taken from it and kept */
@@ -460,6 +479,7 @@ int main(void)
     test_rest_and_bias();
     test_acc_disturbance();
     test_mag_disturbance_and_recovery();
+    test_mag_disturbance_during_start();
     test_slow_magnetometer();
     test_output_always_unit();
     test_coning_correction();

@@ -755,12 +755,14 @@ static void mag_update(orient_ahrs *e, orient_vec3 mag, double t, orient_real dt
             e->mag_reject_t = 0;
         }
     }
-    if (e->mag_n < OR_R(1e6)) {
+    /* fast start: average the first tau_mag worth of headings (1/n gain), disturbed or not while there is no
+     * reference field yet (nothing better to go by); once there is one, a disturbed sample is left out of the
+     * average too (a magnet brought near in the first tau_mag seconds turned the heading by degrees) */
+    bool skip_warm = !e->mag_warm_done && e->mag_dist && e->mag_have_ref && e->mag_n > 0;
+    if (e->mag_n < OR_R(1e6) && !skip_warm) {
         e->mag_n += OR_R(1.0);
     }
-    if (!e->mag_warm_done) {
-        /* fast start: average the first tau_mag worth of headings (1/n gain), disturbed or not, as there is
-         * nothing better to go by yet; afterwards rejection has the last word */
+    if (!e->mag_warm_done && !skip_warm) {
         orient_real kn = gain(dt, s->tau_mag);
         if (OR_R(1.0) / e->mag_n > kn) {
             if (k < OR_R(1.0) / e->mag_n) {
