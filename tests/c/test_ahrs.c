@@ -191,6 +191,42 @@ static void test_rest_and_bias(void)
     CHECK(!(f & ORIENT_AHRS_REST));
 }
 
+/* A rotation that starts slowly out of rest (rate ramping up at 0.01 rad/s^2 about x): the gyro deviations stay
+ * far below rest_th_gyr, so only the tilt it causes ends rest; the bias learned from the first moments of the ramp
+ * is undone. Returns the largest bias error (rad/s) after rest has ended. */
+static double slow_start_bias_error(const orient_ahrs_settings *s)
+{
+    const orient_vec3 bias = v3(0.004, -0.003, 0.002);
+    orient_ahrs e;
+    orient_ahrs_init(&e, s, ORIENT_MODE_6D);
+    orient_quat truth = orient_quat_identity();
+    double worst = 0, dt = 0.01;
+    bool left_rest = false;
+    for (int i = 0; i < 2000; i++) { /* 10 s still, then 10 s of the ramp */
+        double t = i * dt, w = t < 10 ? 0 : 0.01 * (t - 10);
+        truth = orient_quat_normalize(orient_quat_mul(truth, orient_quat_exp(v3(w * dt, 0, 0))));
+        orient_vec3 acc = to_body(truth, G_WORLD);
+        uint32_t f = orient_ahrs_update(&e, t, orient_vec3_add(v3(w, 0, 0), bias), &acc, NULL);
+        left_rest = left_rest || (t > 10 && !(f & ORIENT_AHRS_REST));
+        if (left_rest) {
+            orient_vec3 d = orient_vec3_sub(orient_ahrs_bias(&e), bias);
+            double m = fmax(fabs((double)d.x), fmax(fabs((double)d.y), fabs((double)d.z)));
+            if (m > worst) worst = m;
+        }
+    }
+    CHECK_MSG(left_rest, "a rotation reaching 0.1 rad/s must end rest");
+    return worst;
+}
+
+static void test_slow_start_is_not_bias(void)
+{
+    orient_ahrs_settings plain = orient_ahrs_default_settings;
+    plain.rest_th_tilt = 0;
+    double with = slow_start_bias_error(NULL), without = slow_start_bias_error(&plain);
+    CHECK_MSG(with < 0.004, "bias error after a slow start: %g rad/s (without the tilt check: %g)", with, without);
+    CHECK_MSG(without > 2 * with, "the tilt check should matter here: %g vs %g rad/s", with, without);
+}
+
 static void test_acc_disturbance(void)
 {
     /* a level sensor pushed sideways and stopped (a = +3 m/s^2 for 0.5 s, then -3 for 0.5 s): the inclination
@@ -442,8 +478,8 @@ static void test_hard_iron(void)
     CHECK_MSG(worst_late < 2.0, "heading error with a hard iron, after 90 s: %g deg", worst_late);
 }
 
-/* Inclination change that an accelerometer offset appearing at rest (0.1 m/s^2 along x, 0.58 deg) causes within
- * 20 s, for the given tau_acc_rest. */
+/* Inclination change that an accelerometer offset appearing at rest (0.05 m/s^2 along x, 0.29 deg: below
+ * rest_th_tilt, so it stays rest) causes within 20 s, for the given tau_acc_rest. */
 static double rest_offset_tilt(orient_real tau_acc_rest)
 {
     orient_ahrs_settings s = orient_ahrs_default_settings;
@@ -452,7 +488,7 @@ static double rest_offset_tilt(orient_real tau_acc_rest)
     orient_ahrs_init(&e, &s, ORIENT_MODE_6D);
     const double dt = 0.01;
     for (int i = 0; i < 3000; i++) { /* 10 s still, then 20 s still with the offset */
-        orient_vec3 acc = orient_vec3_add(G_WORLD, v3(i >= 1000 ? 0.1 : 0.0, 0, 0));
+        orient_vec3 acc = orient_vec3_add(G_WORLD, v3(i >= 1000 ? 0.05 : 0.0, 0, 0));
         orient_ahrs_update(&e, i * dt, v3(0, 0, 0), &acc, NULL);
     }
     CHECK_MSG(orient_ahrs_flags(&e) & ORIENT_AHRS_REST, "a still sensor must be at rest");
@@ -464,8 +500,8 @@ static void test_rest_keeps_tilt(void)
     /* at rest the tilt found in motion (where frame I averages a body-fixed accelerometer offset away) is kept with
      * the longer tau_acc_rest; with it off (0: tau_acc throughout) the estimate follows the offset within seconds */
     double off = rest_offset_tilt(0), on = rest_offset_tilt(orient_ahrs_default_settings.tau_acc_rest);
-    CHECK_MSG(off > 0.5 && off < 0.65, "offset followed with tau_acc: %g deg, expected about 0.58", off);
-    CHECK_MSG(on < 0.75 * off && on > 0.05, "offset followed with tau_acc_rest: %g deg (tau_acc: %g)", on, off);
+    CHECK_MSG(off > 0.25 && off < 0.33, "offset followed with tau_acc: %g deg, expected about 0.29", off);
+    CHECK_MSG(on < 0.75 * off && on > 0.025, "offset followed with tau_acc_rest: %g deg (tau_acc: %g)", on, off);
 }
 
 int main(void)
@@ -477,6 +513,7 @@ int main(void)
     test_bad_input();
     test_init_from_first_samples();
     test_rest_and_bias();
+    test_slow_start_is_not_bias();
     test_acc_disturbance();
     test_mag_disturbance_and_recovery();
     test_mag_disturbance_during_start();

@@ -57,6 +57,7 @@ const orient_ahrs_settings orient_ahrs_default_settings = {
     .rest_th_gyr = OR_R(0.08),
     .rest_th_acc = OR_R(0.8),
     .rest_min_t = OR_R(0.5),
+    .rest_th_tilt = OR_R(0.01), /* 0.6 deg; the long run (test_longrun) needs it: 0.005 .. 0.01 */
     .mag_norm_th = OR_R(0.15),
     .mag_dip_th = OR_R(0.17), /* in sin(dip): ~10 deg */
     .mag_min_undisturbed_t = OR_R(0.5),
@@ -144,6 +145,11 @@ void orient_ahrs_init(orient_ahrs *ahrs, const orient_ahrs_settings *settings, o
     e->rest_gyr_lp = orient_vec3_make(0, 0, 0);
     e->rest_acc_lp = orient_vec3_make(0, 0, 0);
     e->rest_t = 0;
+    for (int i = 0; i < ORIENT_AHRS_REST_SNAPS; i++) {
+        e->rest_snap[i] = orient_vec3_make(0, 0, 0);
+    }
+    e->rest_snap_t = 0;
+    e->rest_acc_ref = orient_vec3_make(0, 0, 0);
     e->rest_init = false;
     e->rest = false;
     e->bias = orient_vec3_make(0, 0, 0);
@@ -244,13 +250,55 @@ static void rest_update(orient_ahrs *e, orient_vec3 gyr, const orient_vec3 *acc,
             orient_vec3_add(e->rest_acc_lp, orient_vec3_scale(orient_vec3_sub(*acc, e->rest_acc_lp), k));
         orient_vec3 da = orient_vec3_sub(*acc, e->rest_acc_lp);
         still = still && orient_vec3_dot(da, da) < s->rest_th_acc * s->rest_th_acc;
+        /* and gravity must stay where it was when the stillness began: a rotation that starts slowly keeps the
+         * gyro and accelerometer deviations small, but it tilts the accelerometer */
+        if (still && s->rest_th_tilt > OR_R(0.0)) {
+            if (e->rest_t <= OR_R(0.0)) {
+                e->rest_acc_ref = e->rest_acc_lp;
+            } else {
+                orient_real c = orient_vec3_dot(e->rest_acc_lp, e->rest_acc_ref);
+                orient_real n2 = orient_vec3_dot(e->rest_acc_lp, e->rest_acc_lp) *
+                                 orient_vec3_dot(e->rest_acc_ref, e->rest_acc_ref);
+                /* cos^2 of the angle >= 1 - th^2 (about cos^2 th: 1 - th^2 + th^4 / 3, so a hair stricter) */
+                still = c > OR_R(0.0) && c * c >= (OR_R(1.0) - s->rest_th_tilt * s->rest_th_tilt) * n2;
+            }
+        }
     }
+    bool was_rest = e->rest;
     if (still) {
         e->rest_t += dt;
         e->rest = e->rest_t >= s->rest_min_t;
     } else {
         e->rest_t = 0;
         e->rest = false;
+    }
+    /* A rotation that starts slowly looks like rest until its rate leaves the thresholds (or, tilting, until
+     * rest_th_tilt), and the rest filter learns it as bias meanwhile (the long run's ramps out of its still
+     * periods: up to 0.025 rad/s of false bias, 8 deg of error). So the bias is snapshotted every rest_min_t while
+     * at rest, and when rest ends it goes back to the oldest of ORIENT_AHRS_REST_SNAPS snapshots (taken that many
+     * rest_min_t earlier, or at the start of a shorter rest). */
+    if (e->rest && !was_rest) {
+        for (int i = 0; i < ORIENT_AHRS_REST_SNAPS; i++) {
+            e->rest_snap[i] = e->bias;
+        }
+        e->rest_snap_t = 0;
+    } else if (e->rest) {
+        e->rest_snap_t += dt;
+        if (e->rest_snap_t >= s->rest_min_t) {
+            for (int i = 0; i + 1 < ORIENT_AHRS_REST_SNAPS; i++) {
+                e->rest_snap[i] = e->rest_snap[i + 1];
+            }
+            e->rest_snap[ORIENT_AHRS_REST_SNAPS - 1] = e->bias;
+            e->rest_snap_t = 0;
+        }
+    } else if (was_rest) {
+        e->bias = e->rest_snap[0];
+        /* and the in-motion filter gets back at least its settled variance, so that what the snapshot still holds
+         * of such a start is corrected at the settled rate, not at the rest filter's much smaller variance */
+        orient_real pf = s->bias_sigma_motion * s->bias_sigma_motion;
+        e->bias_p[0] = e->bias_p[0] > pf ? e->bias_p[0] : pf;
+        e->bias_p[3] = e->bias_p[3] > pf ? e->bias_p[3] : pf;
+        e->bias_p[5] = e->bias_p[5] > pf ? e->bias_p[5] : pf;
     }
     if (e->rest && dt > OR_R(0.0)) {
         /* At rest the filtered gyro is the bias (ahrs.h: "estimate the bias at rest"). Kalman gain of a constant

@@ -62,6 +62,8 @@ typedef struct {
     orient_real rest_th_gyr;   /* rad/s; deviation of the gyro from its low-pass below this counts as still */
     orient_real rest_th_acc;   /* m/s^2; same for the accelerometer */
     orient_real rest_min_t;    /* s; still for this long = rest */
+    orient_real rest_th_tilt;  /* rad; the filtered accelerometer turning more than this since the stillness began
+                                * ends it (a slowly starting rotation); 0 = off */
     /* magnetic disturbance rejection */
     orient_real mag_norm_th;   /* relative deviation of |m| from the reference that counts as disturbed */
     orient_real mag_dip_th;    /* deviation of sin(dip) from the reference that counts as disturbed */
@@ -90,6 +92,10 @@ typedef struct {
     orient_real mag_dir_noise; /* rad, std of one magnetometer heading */
 } orient_ahrs_settings;
 
+#ifndef ORIENT_AHRS_REST_SNAPS
+#define ORIENT_AHRS_REST_SNAPS 4 /* 4 x rest_min_t (0.5 s) = 2 s of rest are undone when rest ends */
+#endif
+
 typedef struct {
     orient_ahrs_settings s;
     int mode;                  /* orient_mode */
@@ -115,6 +121,10 @@ typedef struct {
     orient_vec3 rest_gyr_lp, rest_acc_lp;
     orient_real rest_t;
     bool rest_init, rest;
+    orient_vec3 rest_snap[ORIENT_AHRS_REST_SNAPS]; /* bias every rest_min_t at rest; the oldest is restored when
+                                                    * rest ends (rest that was a slow start of motion) */
+    orient_real rest_snap_t;
+    orient_vec3 rest_acc_ref;  /* filtered accelerometer when the current stillness began */
     /* bias */
     orient_vec3 bias;
     orient_real gm[9];         /* gyro correction matrix (row-major): the rate used is u + M u, u = gyr - bias */
