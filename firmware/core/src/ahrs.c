@@ -499,6 +499,10 @@ static void motion_bias_update(orient_ahrs *e, orient_quat c, orient_real dt)
     P[3] -= k0[1] * ph0[1] + k1[1] * ph1[1];
     P[4] -= k0[1] * ph0[2] + k1[1] * ph1[2];
     P[5] -= k0[2] * ph0[2] + k1[2] * ph1[2];
+    /* rounding must never leave a negative variance (it would turn the rest filter's gain negative) */
+    P[0] = P[0] > OR_R(0.0) ? P[0] : OR_R(0.0);
+    P[3] = P[3] > OR_R(0.0) ? P[3] : OR_R(0.0);
+    P[5] = P[5] > OR_R(0.0) ? P[5] : OR_R(0.0);
     if (s->bias_vertical_factor > OR_R(0.0)) {
         /* the world-vertical component of the bias is seen only through tilts of the body, where non-gravity
          * accelerations leak in most: a pseudo-measurement "unchanged" with variance w / factor keeps its gain
