@@ -15,14 +15,11 @@ without it. The host tools run as ``python -m orient.cli`` / ``python -m imusim.
 """
 from __future__ import annotations
 
-import fcntl
 import os
 import shutil
 import signal
-import struct
 import subprocess
 import sys
-import termios
 import time
 import tty
 from pathlib import Path
@@ -85,6 +82,20 @@ def log_columns(path):
     return seq, t, q
 
 
+def logged_seqs(path) -> list:
+    """The seq column of the complete rows `orient log` has on disk so far (in FILE.part while it runs: it writes
+    whole lines at least every FLUSH_PERIOD_S; a line still being written is not counted)."""
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except FileNotFoundError:
+        return []
+    lines = [ln for ln in text.split("\n")[:-1] if ln and not ln.startswith("#")]
+    if not lines:
+        return []
+    i = lines[0].split(",").index("seq")
+    return [int(ln.split(",")[i]) for ln in lines[1:]]
+
+
 def split_frames(stream: bytes):
     """The frames of a byte stream (the bytes between 0x00 delimiters), each with the message it decodes to."""
     out = []
@@ -106,6 +117,16 @@ def good_trace(tmp_path_factory):
     d = tmp_path_factory.mktemp("bad_input")
     path = d / "good.csv"
     r = imusim("generate", "random", "--rate", "200", "--duration", "3", "--seed", "3", "-o", path)
+    assert r.returncode == 0, r.stderr.decode()
+    return path
+
+
+@pytest.fixture(scope="module")
+def long_trace(tmp_path_factory):
+    """For orientd --realtime runs that the test ends itself: long enough that no slow start-up of the other side
+    (a Python logger on a loaded machine) lets the trace run out first."""
+    path = tmp_path_factory.mktemp("bad_input_long") / "long.csv"
+    r = imusim("generate", "random", "--rate", "200", "--duration", "60", "--seed", "3", "-o", path)
     assert r.returncode == 0, r.stderr.decode()
     return path
 
@@ -248,27 +269,9 @@ class Pty:
         tty.setraw(self.slave)
         self.path = os.ttyname(self.slave)
 
-    def unread(self) -> int:
-        return struct.unpack("i", fcntl.ioctl(self.slave, termios.FIONREAD, b"\0\0\0\0"))[0]
-
     def write(self, data: bytes) -> None:
         while data:
             data = data[os.write(self.master, data):]
-
-    def wait_drained(self, timeout: float) -> None:
-        """Until the reader has taken everything: nothing unread for 0.3 s in a row (the kernel moves bytes from
-        the master to the slave's queue asynchronously, so one empty reading is not enough)."""
-        end = time.monotonic() + timeout
-        since = None
-        while time.monotonic() < end:
-            if self.unread() == 0:
-                since = since or time.monotonic()
-                if time.monotonic() - since >= 0.3:
-                    return
-            else:
-                since = None
-            time.sleep(0.01)
-        raise AssertionError(f"the reader did not drain the pty in {timeout} s")
 
     def close(self):
         for fd in (self.master, self.slave):
@@ -297,15 +300,23 @@ def test_port_disappears_mid_stream_with_garbage_on_the_line(capture, tmp_path):
     out = tmp_path / "pty.csv"
     proc = subprocess.Popen([PY, "-m", "orient.cli", "log", "--port", pty.path, "-o", str(out), "-q",
                              "--duration", "60"], stderr=subprocess.PIPE)
+    part = Path(str(out) + ".part")
+
+    def wait_logged(data):
+        """Until the log has every intact ORIENTATION frame of data on disk but the last (a row is written when
+        the next instant's frame arrives; the last one at the end): then the reader has taken all of it."""
+        want = [m.seq for m in P.Decoder().feed(data) if isinstance(m, P.Orientation)]
+        wait_until(lambda: logged_seqs(part)[-1:] == want[-2:-1], 20, "orient log to read what was written")
+
     try:
-        wait_until(lambda: Path(str(out) + ".part").exists(), 20, "orient log to open the pty")
+        wait_until(part.exists, 20, "orient log to open the pty")
         pty.write(first)
-        pty.wait_drained(10)
+        wait_logged(first)
         rest = join_frames(frames[200:300])
         rest = rest[: len(rest) - 30]  # the last frame is cut by the "unplug"
         pty.write(rest)
         written = first + rest
-        pty.wait_drained(10)
+        wait_logged(written)
         os.close(pty.master)
         _, err = proc.communicate(timeout=15)
     finally:
@@ -326,12 +337,13 @@ def test_port_disappears_mid_stream_with_garbage_on_the_line(capture, tmp_path):
 
 
 @needs_orientd
-def test_orientd_killed_while_logging(good_trace, tmp_path):
+def test_orientd_killed_while_logging(long_trace, tmp_path):
     """The device side dies (SIGKILL: no flush, no goodbye) while `orient log` reads its pty at 200 Hz: the log
     ends by itself, complete, with no hole in what it has. orientd starts stopped and gets START once the logger
-    has the port open, so that no frame is lost to a logger still starting up (that would be a gap, not this)."""
+    has the port open, so that no frame is lost to a logger still starting up (that would be a gap, not this).
+    The trace is long (its time runs while stopped too) and the kill waits for rows on disk, not for a time."""
     link = tmp_path / "pty"
-    d = subprocess.Popen([str(ORIENTD), "--imu", "sim", "--trace", str(good_trace), "--realtime", "--port", "pty",
+    d = subprocess.Popen([str(ORIENTD), "--imu", "sim", "--trace", str(long_trace), "--realtime", "--port", "pty",
                           "--pty-link", str(link), "--content", "all", "--stopped"], stdout=subprocess.DEVNULL,
                          stderr=subprocess.PIPE)
     out = tmp_path / "killed.csv"
@@ -345,7 +357,8 @@ def test_orientd_killed_while_logging(good_trace, tmp_path):
         fd = os.open(slave, os.O_WRONLY | os.O_NOCTTY)
         os.write(fd, b"\0" + P.Encoder(seq=1).command(P.CMD_START))  # writing does not take the logger's bytes
         os.close(fd)
-        time.sleep(1.0)
+        wait_until(lambda: len(logged_seqs(str(out) + ".part")) > 60 or d.poll() is not None, 30,
+                   "orient log to write rows")
         assert d.poll() is None, "orientd ended before it was killed"
         d.kill()
         d.wait(5)
@@ -358,7 +371,7 @@ def test_orientd_killed_while_logging(good_trace, tmp_path):
     assert lg.returncode == 0 and "Traceback" not in err, err
     assert out.exists() and not Path(str(out) + ".part").exists()
     seq, t, q = log_columns(out)
-    assert len(seq) > 50, f"only {len(seq)} rows in 1 s at 200 Hz"
+    assert len(seq) > 60, f"only {len(seq)} rows"
     steps = np.rint(np.diff(t) * 200).astype(int)
     assert np.all(steps == 1), "a hole in the logged timestamps"
     assert np.allclose(np.linalg.norm(q, axis=1), 1, atol=1e-6)
@@ -366,11 +379,11 @@ def test_orientd_killed_while_logging(good_trace, tmp_path):
 
 
 @needs_orientd
-def test_garbage_on_orientds_command_path(good_trace, tmp_path):
+def test_garbage_on_orientds_command_path(long_trace, tmp_path):
     """Random bytes written to orientd's port (its command input) while it streams: it keeps streaming without a
     gap, counts them, and still answers a valid command afterwards."""
     link = tmp_path / "pty"
-    d = subprocess.Popen([str(ORIENTD), "--imu", "sim", "--trace", str(good_trace), "--realtime", "--port", "pty",
+    d = subprocess.Popen([str(ORIENTD), "--imu", "sim", "--trace", str(long_trace), "--realtime", "--port", "pty",
                           "--pty-link", str(link), "--status-period", "200"], stdout=subprocess.DEVNULL,
                          stderr=subprocess.PIPE)
     dec = P.Decoder()
@@ -380,13 +393,30 @@ def test_garbage_on_orientds_command_path(good_trace, tmp_path):
         fd = os.open(os.path.realpath(link), os.O_RDWR | os.O_NOCTTY | os.O_NONBLOCK)
         tty.setraw(fd)
 
-        def pump(seconds):
+        def pump(seconds, until=None):
+            """Read for `seconds`, or until until() holds (then `seconds` is a generous deadline), or to the end of
+            the stream (orientd gone: the pty hangs up, reads return nothing)."""
             end = time.monotonic() + seconds
             while time.monotonic() < end:
+                if until is not None and until():
+                    return
                 try:
-                    msgs.extend(dec.feed(os.read(fd, 65536)))
+                    chunk = os.read(fd, 65536)
                 except BlockingIOError:
                     time.sleep(0.005)
+                    continue
+                except OSError:  # EIO: the other side is closed
+                    return
+                if not chunk:
+                    return
+                msgs.extend(dec.feed(chunk))
+            assert until is None or until(), "timed out after %.0f s reading orientd's pty" % seconds
+
+        def reply():
+            return [m for m in msgs if isinstance(m, P.Reply) and m.cmd_seq == 500]
+
+        def orientations():
+            return sum(isinstance(m, P.Orientation) for m in msgs)
 
         pump(0.3)
         rng = np.random.default_rng(2)
@@ -394,17 +424,20 @@ def test_garbage_on_orientds_command_path(good_trace, tmp_path):
             os.write(fd, bytes(rng.integers(0, 256, 512, dtype=np.uint8)))
             pump(0.05)
         os.write(fd, b"\0" + P.Encoder(seq=500).command(P.CMD_GET_STATUS))
-        pump(0.5)
-        if d.poll() is not None:  # the 3 s trace may have ended on a slow machine; a crash is not a clean exit
-            assert d.returncode == 0, "orientd died on garbage: " + d.stderr.read().decode()
+        pump(20, until=lambda: reply() or d.poll() is not None)
+        assert d.poll() is None, "orientd died on garbage: " + d.stderr.read().decode()
+        # Streaming goes on after the garbage and the reply: 100 more frames (half a second of them).
+        n = orientations()
+        pump(20, until=lambda: orientations() >= n + 100 or d.poll() is not None)
+        assert d.poll() is None, "orientd died on garbage: " + d.stderr.read().decode()
         d.send_signal(signal.SIGTERM)
-        pump(1.0)
+        pump(20)  # to the end of the stream
         os.close(fd)
         assert d.wait(10) == 0
     finally:
         if d.poll() is None:
             d.kill()
-    replies = [m for m in msgs if isinstance(m, P.Reply) and m.cmd_seq == 500]
+    replies = reply()
     assert replies and replies[0].ok, "no OK reply to GET_STATUS after the garbage"
     st = P._status_from(replies[0].seq, replies[0].t_us, replies[0].results)
     assert st.cmd_crc_errors + st.cmd_rejected > 0, "the garbage was not counted"

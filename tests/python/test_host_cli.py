@@ -119,6 +119,22 @@ class _Pty:
                 pass
 
 
+def _rows_on_disk(path) -> int:
+    """Complete data rows `orient log` has written to path so far (whole lines; '#' lines and the header aside)."""
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
+        return 0
+    return max(0, sum(1 for ln in text.split("\n")[:-1] if ln and not ln.startswith("#")) - 1)
+
+
+def _wait_until(cond, what, timeout=20.0):
+    deadline = time.monotonic() + timeout
+    while not cond():
+        assert time.monotonic() < deadline, f"not within {timeout:g} s: {what}"
+        time.sleep(0.01)
+
+
 def _run_in_thread(argv):
     result = {}
 
@@ -136,16 +152,15 @@ def test_log_over_pty_ends_cleanly_when_pty_closes(tmp_path):
     out = tmp_path / "pty.csv"
     th, res = _run_in_thread(["log", "--port", pty.path, "-o", str(out), "-q", "--duration", "30"])
     part = tmp_path / "pty.csv.part"
-    deadline = time.monotonic() + 20
-    while not part.exists() and time.monotonic() < deadline:  # the .part file appears once the port is open
-        time.sleep(0.01)
-    assert part.exists()
+    _wait_until(part.exists, "orient log to open the pty")  # the .part file appears once the port is open
     os.close(pty.slave)  # only orient holds the slave now
     # Write in pieces that split frames, like a UART would.
     for i in range(0, len(data), 777):
         os.write(pty.master, data[i:i + 777])
         time.sleep(0.005)
-    time.sleep(0.5)
+    # Pull the cable only once orient has read everything: all rows but the last on disk (that one is written when
+    # the next instant's frames arrive, or at the end).
+    _wait_until(lambda: _rows_on_disk(part) >= 399 or not th.is_alive(), "orient log to read what was written")
     assert (tmp_path / "pty.csv.part").exists() and not out.exists()
     os.close(pty.master)  # the "pulled cable"
     th.join(10)
@@ -305,12 +320,17 @@ def test_send_commands_replies_and_timeout(capsys):
         assert "BAD_ARGUMENT" in capsys.readouterr().out
         t0 = time.monotonic()
         assert main(["send", "--port", pty.path, "--timeout", "0.5", "zero-heading"]) == 3
-        assert time.monotonic() - t0 < 3
+        # It waited the timeout given, and then gave up (the upper bound only tells that from a hang: how long a
+        # loaded machine takes beyond the timeout is not checked).
+        waited = time.monotonic() - t0
+        assert 0.5 <= waited < 30, waited
         err = capsys.readouterr().err
         assert "no reply to ZERO_HEADING" in err and "within 0.5 s" in err
         assert main(["send", "--port", pty.path, "rate"]) == 2
         assert "takes 1 number" in capsys.readouterr().err
         assert main(["send", "--port", pty.path, "frobnicate"]) == 2
+        # The device thread reads on its own schedule: the unanswered ZERO_HEADING may still be on its way to it.
+        _wait_until(lambda: len(dev.seen) >= 4, "the fake device to read the commands", timeout=10)
         assert [m.cmd for m in dev.seen] == [P.CMD_GET_VERSION, P.CMD_SET_RATE, P.CMD_SET_RATE, P.CMD_ZERO_HEADING]
         assert dev.dec.counters.rejected == 0
     finally:

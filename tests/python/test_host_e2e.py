@@ -8,6 +8,7 @@ Skips, saying why, while $ORIENT_BUILD_DIR/orientd (default build/orientd) does 
 from __future__ import annotations
 
 import os
+import re
 import subprocess
 import threading
 import time
@@ -27,11 +28,11 @@ RATE = 200.0
 SECONDS = 4.0
 
 
-def _trace(path: Path) -> None:
+def _trace(path: Path, seconds: float = SECONDS) -> None:
     """A smooth rotation with exact truth: gyro in the body frame, gravity and a field rotated into it."""
     from orient.trace import Trace, write_trace
 
-    n = int(RATE * SECONDS)
+    n = int(RATE * seconds)
     t = np.arange(n) / RATE
     # Rotation about a fixed tilted axis with angle a(t) = 0.6 sin(1.5 t): body rate = axis * a'(t).
     axis = np.array([0.4, -0.3, 0.866])
@@ -48,11 +49,11 @@ def _trace(path: Path) -> None:
     write_trace(str(path), Trace(t, gyr, acc, mag, q, None, {"source": "test_host_e2e rotation"}))
 
 
-def _streaming_orientd(tmp_path: Path) -> Path:
+def _streaming_orientd(tmp_path: Path, seconds: float = SECONDS) -> Path:
     if not ORIENTD.exists():
         pytest.skip(f"{ORIENTD} not built (run scripts/setup.sh or set $ORIENT_BUILD_DIR)")
     trace = tmp_path / "trace.csv"
-    _trace(trace)
+    _trace(trace, seconds)
     try:
         r = subprocess.run([str(ORIENTD), "--imu", "sim", "--trace", str(trace), "--fast", "--port", "-",
                             "--count", "5"], capture_output=True, timeout=30)
@@ -78,10 +79,18 @@ def test_orientd_sim_over_pty_logged_matches_truth(tmp_path):
             time.sleep(0.01)
         assert link.exists(), f"orientd made no pty link: {proc.stderr.read().decode(errors='replace')}"
         out = tmp_path / "log.csv"
+        part = Path(str(out) + ".part")
         res = {}
         argv = ["log", "--port", str(link), "-o", str(out), "-q"]
         th = threading.Thread(target=lambda: res.setdefault("rc", main(argv)), daemon=True)
         th.start()
+        # The port is open once the .part file exists: what orientd sent before that is not the log's (opening a
+        # serial port flushes its input), every frame sent after it is. When that was depends on how fast this
+        # machine started the logger, so it is measured here, not assumed.
+        deadline = time.monotonic() + 20
+        while not part.exists() and th.is_alive() and time.monotonic() < deadline:
+            time.sleep(0.01)
+        t_open = time.monotonic()
         proc.wait(timeout=SECONDS + 20)
         th.join(10)
         assert not th.is_alive(), "orient log did not end when orientd closed the pty"
@@ -101,12 +110,20 @@ def test_orientd_sim_over_pty_logged_matches_truth(tmp_path):
     est = read_estimate(str(out))
     log_as_trace = read_trace(str(out))  # a log with samples is a trace
     n = len(est.t)
-    assert n > 0.8 * RATE * SECONDS, f"only {n} rows logged"
+    # Every sample whose frame left after the port was open is logged: from the time orientd says its timeline maps
+    # to on CLOCK_MONOTONIC (a frame leaves at or after its sample's time) to the end of the trace, no row missing.
+    m = re.search(r"CLOCK_MONOTONIC_us = timestamp_us \+ (-?\d+)", err)
+    assert m, err
+    tr = read_trace(str(trace))
+    after_open = tr.t[tr.t * 1e6 + int(m.group(1)) >= t_open * 1e6]
+    logged = set(np.rint(est.t * RATE).astype(int))
+    missing = [t for t in after_open if int(round(t * RATE)) not in logged]
+    assert len(after_open) > 0 and not missing, (f"{len(missing)} of the {len(after_open)} rows sent after the port "
+                                                 f"was open not logged (from t = {missing[:1]} s); {n} rows logged")
     ok = np.isfinite(est.q).all(axis=1)
     assert ok.mean() > 0.95
     assert np.allclose(np.linalg.norm(est.q[ok], axis=1), 1, atol=1e-5)
     # Samples went through the simulated device and the real driver: equal to the trace within quantization.
-    tr = read_trace(str(trace))
     gyr_ok = np.isfinite(log_as_trace.gyr).all(axis=1)
     assert gyr_ok.mean() > 0.95
     # The device timestamps are the trace's sample times; at equal times the samples agree within the simulated
@@ -129,7 +146,8 @@ def test_orientd_sim_over_pty_logged_matches_truth(tmp_path):
 
 
 def test_orient_send_to_orientd(tmp_path, capsys):
-    trace = _streaming_orientd(tmp_path)
+    # Long enough that the trace cannot end (orientd exits) before the commands get there; terminated at the end.
+    trace = _streaming_orientd(tmp_path, seconds=60.0)
     link = tmp_path / "orientd.pty"
     proc = subprocess.Popen([str(ORIENTD), "--imu", "sim", "--trace", str(trace), "--realtime", "--port", "pty",
                              "--pty-link", str(link), "--mode", "6d"], stdout=subprocess.DEVNULL,

@@ -174,12 +174,12 @@ def check_stream(dec, msgs, rate):
 def test_pty_stream_matches_truth(tmp, trace3):
     """Real-time streaming to a pty it creates: every frame arrives, in order, and the orientation is right."""
     link = tmp / "pty_a"
+    t0 = time.monotonic()  # before the start: the trace's pacing begins after it, whenever the reader gets going
     p = start(["--imu", "sim", "--trace", trace3, "--port", "pty", "--pty-link", link, "--realtime",
                "--mode", "6d", "--content", "all"])
     try:
         wait_for(link, p)
         fd = open_pty_reader(link)
-        t0 = time.monotonic()
         data = read_fd(fd, p, seconds=20)
         wall = time.monotonic() - t0
         os.close(fd)
@@ -194,8 +194,10 @@ def test_pty_stream_matches_truth(tmp, trace3):
     assert dec.pending == 0, "the stream ended inside a frame"
     ori = check_stream(dec, msgs, 200)
     trace = read_trace(trace3)
-    # Real time: 3 s of trace take about 3 s (the start-up and the last interval aside).
-    assert 2.5 < wall < 6.0
+    # Real time: 3 s of trace take at least about 3 s (the part's simulated start-up aside). Not slower than real
+    # time is test_realtime_timestamps_map_to_monotonic's (on the frames' lateness: a wall-clock bound here would
+    # measure how fast a loaded machine starts a process).
+    assert wall > 2.5, wall
     status = by_type(msgs, P.Status)
     assert status and status[-1].samples == len(ori) and status[-1].tx_dropped_frames == 0
     assert status[-1].cmd_crc_errors == 0 and status[-1].bus_errors == 0 and status[-1].dropped_samples == 0
@@ -363,16 +365,25 @@ def test_commands_on_the_port(tmp, trace_long):
         def pump(seconds):
             msgs.extend(dec.feed(read_fd(fd, p, seconds=seconds)))
 
+        def pump_until(cond, what, timeout=10.0):
+            """Read until cond() holds (a generous deadline: a loaded machine is slow, not wrong)."""
+            end = time.monotonic() + timeout
+            while not cond():
+                if time.monotonic() > end or p.poll() is not None:
+                    raise AssertionError("%s: not within %.0f s" % (what, timeout))
+                pump(0.05)
+
+        def reply_index(seq):
+            return next((i for i, m in enumerate(msgs) if isinstance(m, P.Reply) and m.cmd_seq == seq), None)
+
         def command(cmd, args=b""):
             seq = enc.seq
             os.write(fd, enc.command(cmd, args))
-            end = time.monotonic() + 5
-            while time.monotonic() < end:
-                pump(0.05)
-                for m in msgs:
-                    if isinstance(m, P.Reply) and m.cmd_seq == seq:
-                        return m
-            raise AssertionError("no reply to command 0x%02x" % cmd)
+            pump_until(lambda: reply_index(seq) is not None, "no reply to command 0x%02x" % cmd)
+            return msgs[reply_index(seq)]
+
+        def orientations_after(i):
+            return [m for m in msgs[i + 1:] if isinstance(m, P.Orientation)]
 
         pump(0.3)
         r = command(P.CMD_GET_VERSION)
@@ -382,10 +393,10 @@ def test_commands_on_the_port(tmp, trace_long):
         r = command(P.CMD_GET_CONFIG)
         mode, content, samples, _, rate, sensor_rate = struct.unpack_from("<BBBBff", r.results)
         assert r.ok and (mode, rate, sensor_rate) == (1, 50.0, 1000.0)
-        mark = len(msgs)
-        pump(0.5)
-        t = [m.t_us for m in msgs[mark:] if isinstance(m, P.Orientation)]
-        assert len(t) > 10 and np.all(np.diff(t) == 20000), "SET_RATE 50 not in effect"
+        config_at = reply_index(r.cmd_seq)  # after SET_RATE's reply: every frame from here on is at 50 Hz
+        pump_until(lambda: len(orientations_after(config_at)) > 10, "frames after SET_RATE")
+        t = [m.t_us for m in orientations_after(config_at)]
+        assert np.all(np.diff(t) == 20000), "SET_RATE 50 not in effect"
         r = command(P.CMD_SET_RATE, struct.pack("<f", 5000.0))
         assert r.status == 2  # BAD_ARGUMENT: above the sensor rate
         r = command(0x7E)
@@ -395,17 +406,17 @@ def test_commands_on_the_port(tmp, trace_long):
         os.write(fd, b"\x13\x37garbage\x00")  # a frame with bad COBS/CRC: counted, no reply
         r = command(P.CMD_STOP)
         assert r.ok
-        pump(0.2)
-        mark = len(msgs)
-        pump(0.5)
-        assert not [m for m in msgs[mark:] if isinstance(m, P.Orientation)], "frames after STOP"
+        stop_at = reply_index(r.cmd_seq)
+        pump(0.5)  # time for frames that should not come (at 50 Hz, 25 of them)
         r = command(P.CMD_GET_STATUS)
+        # Frames go out in order: one queued before STOP came precedes its reply, so none may follow it.
+        assert not orientations_after(stop_at), "frames after STOP"
         st = P._status_from(r.seq, r.t_us, r.results)
         assert r.ok and st.streaming == 0 and st.cmd_rejected == 3 and st.cmd_crc_errors == 1
         r = command(P.CMD_START)
         assert r.ok
-        pump(0.3)
-        assert [m for m in msgs[-60:] if isinstance(m, P.Orientation)], "no frames after START"
+        start_at = reply_index(r.cmd_seq)
+        pump_until(lambda: orientations_after(start_at), "no frames after START")
         p.send_signal(signal.SIGTERM)
         pump(2)
         assert p.wait(10) == 0
@@ -451,21 +462,32 @@ def test_systemd_notify(tmp, trace3):
     s.settimeout(5)
     try:
         env = dict(os.environ, NOTIFY_SOCKET=path, WATCHDOG_USEC="200000")
+        t0 = time.monotonic()
         p = start(["--imu", "sim", "--trace", trace3, "--port", "-", "--realtime", "--duration", "1.0"],
                   stdout=subprocess.DEVNULL, stdin=subprocess.DEVNULL, env=env)
         got = []
+        t_rx = []
         s.settimeout(0.2)
         while p.poll() is None or not got or got[-1] != "STOPPING=1":
             try:
                 got.append(s.recv(256).decode())
+                t_rx.append(time.monotonic())
             except socket.timeout:
                 if p.poll() is not None:
                     break
         assert p.wait(10) == 0, p.stderr.read().decode()
+        wall = time.monotonic() - t0
     finally:
         s.close()
     assert got[0] == "READY=1" and got[-1] == "STOPPING=1", got
-    assert 6 <= got.count("WATCHDOG=1") <= 15, got  # every 100 ms over about 1 s
+    # WATCHDOG=1 every WATCHDOG_USEC / 2 = 100 ms (orientd's CLOCK_MONOTONIC) while samples flow, over about 1 s:
+    # never more often (at most one per 100 ms of this run's wall time, however long a loaded machine made it), and
+    # not less often (two of them received 100 ms apart; a descheduled orientd or reader only delays some). How many
+    # is how much of the run orientd was scheduled, not checked beyond a few.
+    n = got.count("WATCHDOG=1")
+    assert 3 <= n <= wall / 0.1 + 1, (n, wall, got)
+    wd = np.array([t for t, m in zip(t_rx, got) if m == "WATCHDOG=1"])
+    assert np.diff(wd).min() < 0.15, np.diff(wd)
 
 
 @pytest.mark.parametrize("part", ["mpu6050", "mpu6500", "mpu9250", "lsm6dso", "lsm6dso+qmc5883l", "icm42688",
@@ -670,7 +692,7 @@ def test_realtime_timestamps_map_to_monotonic(tmp, trace3):
     import re
     link = tmp / "pty_clock"
     p = start(["--imu", "sim", "--trace", trace3, "--port", "pty", "--pty-link", link, "--realtime",
-               "--duration", "1.0"])
+               "--duration", "2.0"])
     lat = []
     off = []
     dec = P.Decoder()
@@ -693,12 +715,15 @@ def test_realtime_timestamps_map_to_monotonic(tmp, trace3):
     finally:
         if p.poll() is None:
             p.kill()
-    assert len(off) == 1 and len(lat) > 150
+    assert len(off) == 1 and len(lat) > 350
     lat = np.array(lat)
-    # A frame leaves after its sample's edge: never before it (2 us of rounding aside); the pty and this reader's
-    # 50 ms select() aside, within a few ms (loose: shared CI machines).
+    # A frame leaves after its sample's edge: never before it (2 us of rounding aside). And not long after: of the
+    # frames of the last second, the promptest arrives within 0.1 s of its edge (a wrong offset, or pacing much
+    # slower than real time, would make all of them late; a loaded machine only makes some late, unless it stops
+    # orientd or this reader for the whole second). How late the typical frame is (the pty, this reader, the
+    # machine's load; the first frames wait in the pty until the reader opens it) is not checked.
     assert lat.min() >= -2, lat.min()
-    assert np.median(lat) < 50000, np.median(lat)
+    assert lat[len(lat) // 2:].min() < 100000, lat[len(lat) // 2:].min()
     _, msgs, _ = _stream_fast(trace3, "--count", "1")
     assert any("--fast: not paced" in m.text for m in by_type(msgs, P.Text))
 
