@@ -394,6 +394,20 @@ def test_plot_offline_png_svg_and_live_headless(tmp_path):
     assert main(["plot", str(bad), "-o", str(tmp_path / "x.png")]) == 1
 
 
+def test_euler_lines_break_at_the_wrap():
+    """A roll passing +-180 deg is drawn as two line pieces, not a vertical stroke across the plot."""
+    from orient.plot import _break_wraps
+
+    t = np.arange(5.0)
+    deg = np.array([170.0, 178.0, -179.0, -170.0, -160.0])
+    tt, dd = _break_wraps(t, deg)
+    assert len(tt) == len(dd) == 6
+    assert np.isnan(dd[2]) and np.isnan(tt[2])
+    assert np.array_equal(dd[[0, 1, 3, 4, 5]], deg) and np.array_equal(tt[[0, 1, 3, 4, 5]], t)
+    same_t, same_d = _break_wraps(t, np.array([0.0, 90.0, 179.0, 0.0, -179.0]))  # 179 -> 0 -> -179: no wrap
+    assert not np.isnan(same_d).any() and len(same_t) == 5
+
+
 def test_live_plot_blit_update(tmp_path):
     from orient.link import Link
     from orient.plot import LivePlot

@@ -52,6 +52,15 @@ def _axes_tips(q: np.ndarray) -> np.ndarray:
     return np.swapaxes(mat_from_quat(q), -1, -2)  # columns of R are the body axes in world coordinates
 
 
+def _break_wraps(t: np.ndarray, deg: np.ndarray) -> tuple:
+    """(t, deg) with a NaN point inserted wherever an angle jumps by more than 180 deg (the +-180 wrap), so that a
+    line is broken there instead of drawn straight across the plot."""
+    jumps = np.flatnonzero(np.abs(np.diff(deg)) > 180.0) + 1
+    if len(jumps) == 0:
+        return t, deg
+    return np.insert(np.asarray(t, dtype=float), jumps, np.nan), np.insert(np.asarray(deg, dtype=float), jumps, np.nan)
+
+
 def figure_for(t: np.ndarray, q: np.ndarray, rpy: Optional[np.ndarray] = None, title: str = "",
                size_px: tuple = (1200, 800)):
     """A figure with quaternion components, Euler angles (deg) and the body axes in 3-D."""
@@ -71,7 +80,7 @@ def figure_for(t: np.ndarray, q: np.ndarray, rpy: Optional[np.ndarray] = None, t
     ax_q.grid(alpha=0.3)
     ax_e = fig.add_subplot(2, 2, 3)
     for k, (name, col) in enumerate(zip(("roll", "pitch", "yaw"), ("r", "g", "b"))):
-        ax_e.plot(tq, np.degrees(rr[:, k]), col, lw=1, label=name)
+        ax_e.plot(*_break_wraps(tq, np.degrees(rr[:, k])), col, lw=1, label=name)
     ax_e.set_ylim(-185, 185)
     ax_e.set_xlabel("t (s)")
     ax_e.set_ylabel("deg")
@@ -267,7 +276,7 @@ class LivePlot:
             for k, ln in enumerate(self.q_lines):
                 ln.set_data(tn, q[idx, k])
             for k, ln in enumerate(self.e_lines):
-                ln.set_data(tn, np.degrees(rpy[idx, k]))
+                ln.set_data(*_break_wraps(tn, np.degrees(rpy[idx, k])))
             tips = _axes_tips(q[last:last + 1])[0]
             for k, ln in enumerate(self.axis_lines):
                 ln.set_data_3d([0, tips[k, 0]], [0, tips[k, 1]], [0, tips[k, 2]])
