@@ -35,7 +35,10 @@ typedef struct {
     orient_real tau_acc;       /* s; low-pass time constant of the accelerometer in the inertial frame */
     orient_real tau_acc_rest;  /* s; the same while at rest (used when longer than tau_acc) */
     orient_real tau_mag;       /* s; time constant of the heading correction */
-    orient_real acc_reject;    /* m/s^2; | |acc| - g | above this: sample not used for inclination */
+    orient_real acc_reject;    /* m/s^2; | |acc| - g | above this: sample not used for inclination. Keep it above
+                                * the motion's own accelerations: leaving out part of a translation spoils the
+                                * averaging in frame I (BROAD trial 18, 6D, 3 g translations: 0.60 deg with the
+                                * default, 6.8 deg with 60, 58 deg with 20) */
     orient_real gravity;       /* m/s^2 */
     /* bias estimation */
     orient_real bias_clip;     /* rad/s; bias estimate and its per-update disagreement are clipped to this */
