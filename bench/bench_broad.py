@@ -39,6 +39,21 @@ LATENCY = 0.0025
 Q_NWU_TO_ENU = np.array([np.cos(np.pi / 4), 0.0, 0.0, np.sin(np.pi / 4)])
 
 
+PEER_MODULES = (("vqf", "vqf"), ("imufusion", "imufusion"), ("ahrs", "ahrs"))  # (import name, PyPI name)
+
+
+def missing_peers(prog: str) -> str | None:
+    """None when every peer package imports; otherwise the message that says which are missing and how to get them."""
+    import importlib.util
+
+    missing = [pypi for mod, pypi in PEER_MODULES if importlib.util.find_spec(mod) is None]
+    if not missing:
+        return None
+    return (f"{prog}: the peer package(s) {', '.join(missing)} are not installed in {sys.executable}; install them with "
+            f"'{Path(sys.executable).parent / 'pip'} install -r {REPO / 'bench' / 'requirements.txt'}', "
+            f"or run with --no-peers for Orient alone")
+
+
 def find_orientd(arg: str | None) -> Path:
     if arg:
         return Path(arg)
@@ -140,6 +155,9 @@ def main(argv=None) -> int:
     if not orientd.exists():
         print(f"bench_broad: {orientd} not found; build it first (cmake --build build --target orientd)",
               file=sys.stderr)
+        return 2
+    if not args.no_peers and (msg := missing_peers("bench_broad")):
+        print(msg, file=sys.stderr)
         return 2
     files = sorted(Path(args.data).glob("*.hdf5"))
     if args.trials:

@@ -33,8 +33,14 @@ trap 'rm -rf "$work"' EXIT
 # --- peers' sources
 fusion_dir=$(ls -d "$peers"/imufusion-*/Fusion 2>/dev/null | head -1 || true)
 if [ -z "$fusion_dir" ]; then
-  (cd "$peers" && "$py" -m pip download -q --no-deps --no-binary imufusion imufusion -d . && tar xzf imufusion-*.tar.gz)
+  (cd "$peers" && "$py" -m pip download -q --no-deps --no-binary imufusion "$(grep -E '^imufusion==' "$root/bench/requirements.txt")" -d . \
+      && tar xzf imufusion-*.tar.gz)
   fusion_dir=$(ls -d "$peers"/imufusion-*/Fusion | head -1)
+fi
+if ! "$py" -c 'import vqf' 2>/dev/null; then
+  echo "bench_cost: the peer package vqf (its C++ sources are compiled here) is not installed in $py;" \
+       "install it with '$(dirname "$py")/pip install -r $root/bench/requirements.txt'" >&2
+  exit 2
 fi
 vqf_dir=$("$py" -c 'import vqf, os; print(os.path.join(os.path.dirname(vqf.__file__), "cpp"))')
 fusion_ver=$(basename "$(dirname "$fusion_dir")")

@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_broad import find_orientd, run_fusion, run_madgwick, run_orientd, run_vqf  # noqa: E402
+from bench_broad import find_orientd, missing_peers, run_fusion, run_madgwick, run_orientd, run_vqf  # noqa: E402
 
 from orient.evaluate import score  # noqa: E402
 
@@ -67,6 +67,9 @@ def main(argv=None) -> int:
     orientd = find_orientd(args.orientd)
     if not orientd.exists():
         print(f"bench_sim_accuracy: {orientd} not found; build it first", file=sys.stderr)
+        return 2
+    if not args.no_peers and (msg := missing_peers("bench_sim_accuracy")):
+        print(msg, file=sys.stderr)
         return 2
     from imusim.cli import main as imusim_main
     from orient.trace import read_trace
