@@ -39,18 +39,19 @@ LATENCY = 0.0025
 Q_NWU_TO_ENU = np.array([np.cos(np.pi / 4), 0.0, 0.0, np.sin(np.pi / 4)])
 
 
-PEER_MODULES = (("vqf", "vqf"), ("imufusion", "imufusion"), ("ahrs", "ahrs"))  # (import name, PyPI name)
+PEER_REQUIREMENTS = REPO / "bench" / "requirements.txt"  # the peers' pins (their import names are their PyPI names)
 
 
 def missing_peers(prog: str) -> str | None:
     """None when every peer package imports; otherwise the message that says which are missing and how to get them."""
     import importlib.util
 
-    missing = [pypi for mod, pypi in PEER_MODULES if importlib.util.find_spec(mod) is None]
+    pins = [ln.split("#")[0].strip() for ln in PEER_REQUIREMENTS.read_text().splitlines()]
+    missing = [name for name in (p.split("==")[0] for p in pins if p) if importlib.util.find_spec(name) is None]
     if not missing:
         return None
     return (f"{prog}: the peer package(s) {', '.join(missing)} are not installed in {sys.executable}; install them with "
-            f"'{Path(sys.executable).parent / 'pip'} install -r {REPO / 'bench' / 'requirements.txt'}', "
+            f"'{Path(sys.executable).parent / 'pip'} install -r {PEER_REQUIREMENTS}', "
             f"or run with --no-peers for Orient alone")
 
 
