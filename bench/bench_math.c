@@ -103,7 +103,7 @@ static double b_exp_orient(long n)
     double t0 = now_s();
     for (i = 0; i < n; i++) {
         orient_vec3 v = in_v[i & (NIN - 1)];
-        v.x += a.x * OR_R(1e-3); /* dependency on the previous result */
+        v.x += a.x * ORIENT_R(1e-3); /* dependency on the previous result */
         a = orient_quat_exp(v);
     }
     sink = (double)a.w;
@@ -127,7 +127,7 @@ static double b_slerp_orient(long n)
     orient_quat a = in_q[0];
     long i;
     double t0 = now_s();
-    for (i = 0; i < n; i++) a = orient_quat_slerp(a, in_q[i & (NIN - 1)], OR_R(0.3));
+    for (i = 0; i < n; i++) a = orient_quat_slerp(a, in_q[i & (NIN - 1)], ORIENT_R(0.3));
     sink = (double)a.w;
     return (now_s() - t0) / (double)n * 1e9;
 }
@@ -163,7 +163,7 @@ static double b_integrate_orient(long n)
     orient_quat q = orient_quat_identity();
     long i;
     double t0 = now_s();
-    for (i = 0; i < n; i++) q = orient_quat_integrate(q, in_v[i & (NIN - 1)], OR_R(0.005));
+    for (i = 0; i < n; i++) q = orient_quat_integrate(q, in_v[i & (NIN - 1)], ORIENT_R(0.005));
     sink = (double)q.w;
     return (now_s() - t0) / (double)n * 1e9;
 }

@@ -13,15 +13,15 @@ volatile uint32_t m4f_flags;
 int main(void)
 {
     static orient_ahrs ahrs; /* in .bss: the state's RAM shows up in the size report */
-    const orient_real dt = OR_R(0.01);
+    const orient_real dt = ORIENT_R(0.01);
     int i;
     orient_ahrs_init(&ahrs, &orient_ahrs_default_settings, ORIENT_MODE_9D);
     for (i = 0; i < 1000; i++) {
         /* Body yawing at 0.5 rad/s: gravity stays on body z, the field turns in the body x-y plane. */
-        orient_real yaw = OR_R(0.5) * dt * (orient_real)i;
-        orient_vec3 gyr = {OR_R(0.0), OR_R(0.0), OR_R(0.5)};
-        orient_vec3 acc = {OR_R(0.0), OR_R(0.0), OR_R(9.81)};
-        orient_vec3 mag = {OR_R(20.0) * orient_sin(yaw), OR_R(20.0) * orient_cos(yaw), OR_R(-40.0)};
+        orient_real yaw = ORIENT_R(0.5) * dt * (orient_real)i;
+        orient_vec3 gyr = {ORIENT_R(0.0), ORIENT_R(0.0), ORIENT_R(0.5)};
+        orient_vec3 acc = {ORIENT_R(0.0), ORIENT_R(0.0), ORIENT_R(9.81)};
+        orient_vec3 mag = {ORIENT_R(20.0) * orient_sin(yaw), ORIENT_R(20.0) * orient_cos(yaw), ORIENT_R(-40.0)};
         m4f_flags = orient_ahrs_update(&ahrs, (double)i * 0.01, gyr, &acc, (i % 4 == 0) ? &mag : 0);
     }
     {

@@ -41,7 +41,7 @@ ar rcs build/libgpiod2.a "${objs[@]}"
 
 warn=(-Wall -Wextra -Wconversion -Wdouble-promotion -Wshadow -Wstrict-prototypes -Wmissing-prototypes
       -Wpointer-arith -Wcast-qual -Wundef -Werror)
-inc=(-I"$src/include" -I"$root/firmware/linux" -I"$root/firmware/drivers" -I"$root/firmware/core/include")
+inc=(-I"$src/include" -I"$root/firmware/linux/include" -I"$root/firmware/linux" -I"$root/firmware/drivers/include" -I"$root/firmware/drivers" -I"$root/firmware/protocol/include" -I"$root/firmware/core/include")
 "$cc" -std=c99 -D_GNU_SOURCE -DORIENT_GPIOD_API=2 "${warn[@]}" "${inc[@]}" -c "$root/firmware/linux/gpio.c" \
   -o build/gpio.o
 "$cc" -std=c99 -D_GNU_SOURCE "${warn[@]}" "${inc[@]}" -c "$root/firmware/linux/clock.c" -o build/clock.o

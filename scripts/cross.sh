@@ -47,7 +47,7 @@ m4f() {
   local arch=(-mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard)
   local cflags=("${arch[@]}" -O2 -std=c99 -ffunction-sections -fdata-sections
                 -Wall -Wextra -Wconversion -Wdouble-promotion -Wshadow -Wstrict-prototypes -Wmissing-prototypes
-                -Wcast-qual -Wundef -Werror -Ifirmware/core/include -Ifirmware/protocol)
+                -Wcast-qual -Wundef -Werror -Ifirmware/core/include -Ifirmware/protocol/include)
   local srcs=(firmware/core/src/*.c)
   local proto=(); for f in firmware/protocol/*.c; do [ -e "$f" ] && proto+=("$f"); done
   echo "== m4f: core (${#srcs[@]} files) + protocol (${#proto[@]} files) with $cc ${arch[*]} -O2"

@@ -57,7 +57,7 @@ int orientd_demo_main(int argc, char **argv)
 
     {
         orient_quat knots[4];
-        orient_real times[4] = {0, 1, OR_R(1.5), 3};
+        orient_real times[4] = {0, 1, ORIENT_R(1.5), 3};
         orient_qspline sp;
         knots[0] = rpy_deg(0, 0, 0);
         knots[1] = rpy_deg(45, 0, 90);
@@ -74,7 +74,7 @@ int orientd_demo_main(int argc, char **argv)
             print_q(label, knots[i]);
         }
         for (i = 0; i <= 12; i++) {
-            orient_real t = (orient_real)i * OR_R(0.25);
+            orient_real t = (orient_real)i * ORIENT_R(0.25);
             orient_vec3 w;
             orient_quat q = orient_qspline_eval(&sp, t, &w);
             snprintf(label, sizeof label, "t = %.2f s", (double)t);
@@ -113,9 +113,9 @@ int orientd_demo_main(int argc, char **argv)
     {
         orient_mat3 r = orient_mat3_from_quat(rpy_deg(10, 20, 30)), d = r, n, o;
         int ok = 0;
-        d.m[0][1] += OR_R(0.01);
-        d.m[2][0] -= OR_R(0.02);
-        d.m[1][1] *= OR_R(1.03);
+        d.m[0][1] += ORIENT_R(0.01);
+        d.m[2][0] -= ORIENT_R(0.02);
+        d.m[1][1] *= ORIENT_R(1.03);
         n = orient_mat3_nearest_rotation(d, &ok);
         o = orient_mat3_orthonormalize(d);
         printf("\na drifted rotation matrix (det %.5f) repaired:\n", (double)orient_mat3_det(d));

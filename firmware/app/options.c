@@ -11,7 +11,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "frame.h"
+#include "orient/frame.h"
 
 void orientd_options_default(orientd_options *o)
 {

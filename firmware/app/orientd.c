@@ -29,22 +29,22 @@
 #include <string.h>
 #include <unistd.h>
 
-#include "calib.h"
-#include "clock.h"
-#include "command.h"
+#include "orient/calib.h"
+#include "orient/linux/clock.h"
+#include "orient/command.h"
 #include "demo.h"
-#include "frame.h"
-#include "gpio.h"
-#include "i2c.h"
-#include "imu.h"
-#include "notify.h"
+#include "orient/frame.h"
+#include "orient/linux/gpio.h"
+#include "orient/linux/i2c.h"
+#include "orient/imu.h"
+#include "orient/linux/notify.h"
 #include "options.h"
 #include "orient/ahrs.h"
 #include "orient/euler.h"
 #include "orient/mat3.h"
 #include "orient/quat.h"
 #include "replay.h"
-#include "serial.h"
+#include "orient/linux/serial.h"
 #include "simimu.h"
 #include "trace.h"
 
@@ -642,7 +642,7 @@ static int load_trace(orientd *d)
     orient_trace_sample s;
     size_t cap = 0;
     int rc;
-    orient_vec3 last_g = {0, 0, 0}, last_a = {0, 0, OR_R(9.80665)};
+    orient_vec3 last_g = {0, 0, 0}, last_a = {0, 0, ORIENT_R(9.80665)};
     double first = 0.0;
     if (!d->opt.trace[0]) {
         logmsg("--imu sim needs --trace FILE (a trace CSV, CONVENTIONS.md)");

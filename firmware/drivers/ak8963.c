@@ -1,5 +1,5 @@
 /* ak8963.c - AK8963 magnetometer driver (register sources: ak8963.h). */
-#include "ak8963.h"
+#include "orient/ak8963.h"
 
 #include "drv_util.h"
 

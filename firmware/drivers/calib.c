@@ -1,5 +1,5 @@
 /* calib.c - mounting and calibration (see calib.h). */
-#include "calib.h"
+#include "orient/calib.h"
 
 #include <math.h>
 #include <stdlib.h>
@@ -48,7 +48,7 @@ int orient_mount_from_name(const char *name, orient_mat3 *r) {
 int orient_mount_from_quat(orient_quat q, orient_mat3 *r) {
     if (!r) return ORIENT_EINVAL;
     if (!isfinite(q.w) || !isfinite(q.x) || !isfinite(q.y) || !isfinite(q.z)) return ORIENT_EINVAL;
-    if (orient_quat_norm(q) < OR_R(1e-6)) return ORIENT_EINVAL;
+    if (orient_quat_norm(q) < ORIENT_R(1e-6)) return ORIENT_EINVAL;
     *r = orient_mat3_from_quat(orient_quat_normalize(q));
     return ORIENT_OK;
 }
@@ -82,10 +82,10 @@ int orient_mount_name(orient_mat3 r, char name[7]) {
         int col = -1;
         for (int k = 0; k < 3; k++) {
             orient_real a = orient_fabs(r.m[row][k]);
-            if (orient_fabs(a - 1) <= OR_R(1e-3)) {
+            if (orient_fabs(a - 1) <= ORIENT_R(1e-3)) {
                 if (col >= 0) return ORIENT_ENOTSUP;
                 col = k;
-            } else if (a > OR_R(1e-3)) {
+            } else if (a > ORIENT_R(1e-3)) {
                 return ORIENT_ENOTSUP;
             }
         }

@@ -10,7 +10,7 @@
 #ifndef ORIENT_DRV_UTIL_H
 #define ORIENT_DRV_UTIL_H
 
-#include "imu.h"
+#include "orient/imu.h"
 
 #define ORIENT_DRV_TRIES 3u          /* attempts per register transfer */
 #define ORIENT_DRV_RETRY_PAUSE_US 100u

@@ -1,14 +1,14 @@
 /* icm42688.c - ICM-42688-P driver (register sources: icm42688.h). */
-#include "icm42688.h"
+#include "orient/icm42688.h"
 
 #include "drv_util.h"
 
 /* GYRO_ODR / ACCEL_ODR codes (DS-000347 GYRO_CONFIG0): 3 = 8 kHz ... 11 = 12.5 Hz, 15 = 500 Hz. */
-static const orient_real odr_hz[10] = {8000, 4000, 2000, 1000, 500, 200, 100, 50, 25, OR_R(12.5)};
+static const orient_real odr_hz[10] = {8000, 4000, 2000, 1000, 500, 200, 100, 50, 25, ORIENT_R(12.5)};
 static const uint8_t odr_code[10] = {3, 4, 5, 6, 15, 7, 8, 9, 10, 11};
 /* Gyro ranges by GYRO_FS_SEL 7..0 and sensitivity (DS-000347 table 1: 16.4 LSB/dps at 2000 dps, doubling). */
-static const orient_real gyro_ranges[8] = {OR_R(15.625), OR_R(31.25), OR_R(62.5), 125, 250, 500, 1000, 2000};
-static const orient_real gyro_lsb[8] = {OR_R(2097.2), OR_R(1048.6), OR_R(524.3), 262, 131, OR_R(65.5), OR_R(32.8), OR_R(16.4)};
+static const orient_real gyro_ranges[8] = {ORIENT_R(15.625), ORIENT_R(31.25), ORIENT_R(62.5), 125, 250, 500, 1000, 2000};
+static const orient_real gyro_lsb[8] = {ORIENT_R(2097.2), ORIENT_R(1048.6), ORIENT_R(524.3), 262, 131, ORIENT_R(65.5), ORIENT_R(32.8), ORIENT_R(16.4)};
 /* Accel ranges by ACCEL_FS_SEL 3..0, 16384..2048 LSB/g (table 2). */
 static const orient_real accel_ranges[4] = {2, 4, 8, 16};
 static const orient_real accel_lsb[4] = {16384, 8192, 4096, 2048};

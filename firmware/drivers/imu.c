@@ -1,15 +1,15 @@
 /* imu.c - one interface over every supported part: dispatch by part, magnetometer, conversion to SI. */
-#include "imu.h"
+#include "orient/imu.h"
 
 #include <math.h>
 #include <string.h>
-#include "ak8963.h"
+#include "orient/ak8963.h"
 #include "drv_util.h"
-#include "icm42688.h"
-#include "lis3mdl.h"
-#include "lsm6dso.h"
-#include "mpu6xxx.h"
-#include "qmc5883l.h"
+#include "orient/icm42688.h"
+#include "orient/lis3mdl.h"
+#include "orient/lsm6dso.h"
+#include "orient/mpu6xxx.h"
+#include "orient/qmc5883l.h"
 
 const orient_imu_config orient_imu_default_config = {
     .odr_hz = 200,

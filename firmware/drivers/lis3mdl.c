@@ -1,5 +1,5 @@
 /* lis3mdl.c - LIS3MDL magnetometer driver (register sources: lis3mdl.h). Axes taken as the IMU's. */
-#include "lis3mdl.h"
+#include "orient/lis3mdl.h"
 
 #include "drv_util.h"
 

@@ -1,17 +1,17 @@
 /* lsm6dso.c - LSM6DSO driver (register sources: lsm6dso.h). */
-#include "lsm6dso.h"
+#include "orient/lsm6dso.h"
 
 #include "drv_util.h"
 
 /* ODR codes 1..10 (ODR_XL / ODR_G fields of CTRL1_XL and CTRL2_G, DS12140 sec. 9); index i is code i + 1. */
-static const orient_real odr_table[10] = {OR_R(12.5), 26, 52, 104, 208, 416, 833, 1666, 3333, 6667};
+static const orient_real odr_table[10] = {ORIENT_R(12.5), 26, 52, 104, 208, 416, 833, 1666, 3333, 6667};
 /* Gyro ranges: FS_125 then FS_G 0..3; sensitivity 4.375/8.75/17.5/35/70 mdps/LSB (DS12140 table 2). */
 static const orient_real gyro_ranges[5] = {125, 250, 500, 1000, 2000};
-static const orient_real gyro_mdps[5] = {OR_R(4.375), OR_R(8.75), OR_R(17.5), 35, 70};
+static const orient_real gyro_mdps[5] = {ORIENT_R(4.375), ORIENT_R(8.75), ORIENT_R(17.5), 35, 70};
 /* Accel ranges and their FS_XL codes; sensitivity 0.061/0.122/0.244/0.488 mg/LSB (DS12140 table 2). */
 static const orient_real accel_ranges[4] = {2, 4, 8, 16};
 static const uint8_t accel_fs_code[4] = {0, 2, 3, 1};
-static const orient_real accel_mg[4] = {OR_R(0.061), OR_R(0.122), OR_R(0.244), OR_R(0.488)};
+static const orient_real accel_mg[4] = {ORIENT_R(0.061), ORIENT_R(0.122), ORIENT_R(0.244), ORIENT_R(0.488)};
 /* Accel bandwidth as ODR / divisor: LPF1 only (ODR/2), or LPF2 with HPCF_XL 0..7 (CTRL8_XL HPCF_XL, DS12140 sec. 9 and its accelerometer bandwidth table). */
 static const orient_real accel_bw_div[9] = {2, 4, 10, 20, 45, 100, 200, 400, 800};
 

@@ -1,5 +1,5 @@
 /* mpu6xxx.c - MPU-6050/6500/9250 driver (register sources: mpu6xxx.h). */
-#include "mpu6xxx.h"
+#include "orient/mpu6xxx.h"
 
 #include <math.h>
 #include "drv_util.h"
@@ -8,7 +8,7 @@ enum { V6050 = 1, V6500 = 2, V9250 = 3 };
 
 /* Gyro full scale (FS_SEL 0..3) and sensitivity, RM-6050 reg 27 / PS-9250 table 1: 131, 65.5, 32.8, 16.4 LSB/(deg/s). */
 static const orient_real gyro_ranges[4] = {250, 500, 1000, 2000};
-static const orient_real gyro_lsb[4] = {OR_R(131.0), OR_R(65.5), OR_R(32.8), OR_R(16.4)};
+static const orient_real gyro_lsb[4] = {ORIENT_R(131.0), ORIENT_R(65.5), ORIENT_R(32.8), ORIENT_R(16.4)};
 /* Accel full scale (AFS_SEL 0..3), RM-6050 reg 28 / PS-9250 table 2: 16384, 8192, 4096, 2048 LSB/g. */
 static const orient_real accel_ranges[4] = {2, 4, 8, 16};
 static const orient_real accel_lsb[4] = {16384, 8192, 4096, 2048};
@@ -99,10 +99,10 @@ int orient_mpu6xxx_open(orient_imu *imu) {
     f->accel_scale = (orient_real)(ORIENT_G / (double)accel_lsb[ai]);
     if (v == V6050) { /* RM-6050 regs 65-66: T = TEMP_OUT / 340 + 36.53 */
         f->temp_scale = (orient_real)(1.0 / 340.0);
-        f->temp_offset = OR_R(36.53);
+        f->temp_offset = ORIENT_R(36.53);
     } else {          /* RM-9250 regs 65-66: T = TEMP_OUT / 333.87 + 21 (RoomTemp_Offset 0) */
         f->temp_scale = (orient_real)(1.0 / 333.87);
-        f->temp_offset = OR_R(21.0);
+        f->temp_offset = ORIENT_R(21.0);
     }
 
     /* FIFO_MODE = 1 (6500/9250): a full FIFO keeps its records whole instead of overwriting the oldest

@@ -1,5 +1,5 @@
 /* qmc5883l.c - QMC5883L magnetometer driver (register sources: qmc5883l.h). Axes taken as the IMU's. */
-#include "qmc5883l.h"
+#include "orient/qmc5883l.h"
 
 #include "drv_util.h"
 

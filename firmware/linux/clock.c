@@ -1,7 +1,7 @@
 /*
  * clock.c - CLOCK_MONOTONIC helpers (see clock.h).
  */
-#include "clock.h"
+#include "orient/linux/clock.h"
 
 #include <errno.h>
 #include <time.h>

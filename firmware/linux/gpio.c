@@ -1,7 +1,7 @@
 /*
  * gpio.c - data-ready edges through libgpiod (1.6 or 2.x API, chosen at build time) or a timerfd (see gpio.h).
  */
-#include "gpio.h"
+#include "orient/linux/gpio.h"
 
 #include <errno.h>
 #include <poll.h>
@@ -11,7 +11,7 @@
 #include <time.h>
 #include <unistd.h>
 
-#include "clock.h"
+#include "orient/linux/clock.h"
 #include "orient/error.h"
 
 #ifndef ORIENT_GPIOD_API

@@ -1,7 +1,7 @@
 /*
  * i2c.c - orient_bus over Linux i2c-dev (see i2c.h). Uses the raw ioctls of <linux/i2c-dev.h>, no libi2c.
  */
-#include "i2c.h"
+#include "orient/linux/i2c.h"
 
 #include <errno.h>
 #include <fcntl.h>

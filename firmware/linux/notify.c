@@ -1,7 +1,7 @@
 /*
  * notify.c - sd_notify(3) datagrams (see notify.h). The socket path may start with '@' (abstract namespace).
  */
-#include "notify.h"
+#include "orient/linux/notify.h"
 
 #include <stddef.h>
 #include <stdlib.h>

@@ -1,7 +1,7 @@
 /*
  * serial.c - raw termios / stdio / pty output with a whole-frame ring buffer (see serial.h).
  */
-#include "serial.h"
+#include "orient/linux/serial.h"
 
 #include <errno.h>
 #include <fcntl.h>
@@ -14,7 +14,7 @@
 #include <time.h>
 #include <unistd.h>
 
-#include "clock.h"
+#include "orient/linux/clock.h"
 #include "orient/error.h"
 
 speed_t orient_serial_baud_constant(unsigned long baud)

@@ -2,7 +2,7 @@
  * cobs.c - COBS encode/decode (see cobs.h). Each block is a code byte c followed by c-1 non-zero data bytes;
  * c < 0xFF means a zero follows the block (except after the last block), c == 0xFF means 254 bytes, no zero.
  */
-#include "cobs.h"
+#include "orient/cobs.h"
 #include "orient/error.h"
 
 int orient_cobs_encode(const uint8_t *src, size_t n, uint8_t *dst, size_t cap, size_t *out_len)

@@ -2,7 +2,7 @@
  * command.c - COMMAND parsing, validation and REPLY building (see command.h, docs/PROTOCOL.md).
  * Every handler first checks the argument length and every value, and only then writes the configuration.
  */
-#include "command.h"
+#include "orient/command.h"
 
 #include <math.h>
 

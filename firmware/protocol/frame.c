@@ -2,10 +2,10 @@
  * frame.c - Orient wire protocol v1 packets and the incremental stream decoder (see frame.h, docs/PROTOCOL.md).
  * Fields are written byte by byte in little-endian order, so the code is independent of the host's byte order.
  */
-#include "frame.h"
+#include "orient/frame.h"
 
-#include "cobs.h"
-#include "crc32.h"
+#include "orient/cobs.h"
+#include "orient/crc32.h"
 #include "orient/error.h"
 
 /* ------------------------------------------------------------------------------------------ byte access */

@@ -48,8 +48,8 @@
 #include <stdbool.h>
 #include <stddef.h>
 #include <stdint.h>
-#include "bus.h"
-#include "imu.h"
+#include "orient/bus.h"
+#include "orient/imu.h"
 #include "orient/types.h"
 
 /* What the sensors see at one instant, in the IMU's sensor frame (the accelerometer/gyroscope axes;

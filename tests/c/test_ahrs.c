@@ -286,7 +286,7 @@ static void test_mag_disturbance_and_recovery(void)
     CHECK_MSG(worst < 1.0, "heading error after recovery: %g deg", worst);
     orient_real si, sh;
     orient_ahrs_uncertainty(&e, &si, &sh);
-    CHECK(si > 0 && si < OR_R(0.05) && sh > 0 && sh < OR_R(0.1));
+    CHECK(si > 0 && si < ORIENT_R(0.05) && sh > 0 && sh < ORIENT_R(0.1));
 }
 
 /* A magnet brought near before the heading filter has finished its fast start (the first tau_mag seconds average
@@ -473,7 +473,7 @@ static void test_hard_iron(void)
         }
     }
     orient_vec3 d = orient_vec3_sub(e.hi, hard);
-    CHECK_MSG(orient_vec3_norm(d) < OR_R(1.0), "hard iron estimate (%g, %g, %g), true (-8, 0, 15)", (double)e.hi.x,
+    CHECK_MSG(orient_vec3_norm(d) < ORIENT_R(1.0), "hard iron estimate (%g, %g, %g), true (-8, 0, 15)", (double)e.hi.x,
               (double)e.hi.y, (double)e.hi.z);
     CHECK_MSG(worst_late < 2.0, "heading error with a hard iron, after 90 s: %g deg", worst_late);
 }

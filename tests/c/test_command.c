@@ -8,8 +8,8 @@
 #include <string.h>
 
 #include "check.h"
-#include "command.h"
-#include "frame.h"
+#include "orient/command.h"
+#include "orient/frame.h"
 
 
 static uint32_t rng_state = 0x9E3779B9u;

@@ -6,9 +6,9 @@
  */
 #include <math.h>
 #include <string.h>
-#include "calib.h"
+#include "orient/calib.h"
 #include "check.h"
-#include "imu.h"
+#include "orient/imu.h"
 #include "orient/mat3.h"
 #include "orient/quat.h"
 #include "orient/vec3.h"
@@ -304,12 +304,12 @@ static void test_scaling(void) {
     for (size_t b = 0; b < NBOARDS; b++) {
         for (int fifo = 0; fifo < 2; fifo++) {
             const_src src = still();
-            src.in.gyr.x = OR_R(0.5);
-            src.in.gyr.y = OR_R(-1.0);
-            src.in.gyr.z = OR_R(2.0);
-            src.in.acc.x = OR_R(1.0);
-            src.in.acc.y = OR_R(-2.0);
-            src.in.acc.z = OR_R(9.80665);
+            src.in.gyr.x = ORIENT_R(0.5);
+            src.in.gyr.y = ORIENT_R(-1.0);
+            src.in.gyr.z = ORIENT_R(2.0);
+            src.in.acc.x = ORIENT_R(1.0);
+            src.in.acc.y = ORIENT_R(-2.0);
+            src.in.acc.z = ORIENT_R(9.80665);
             orient_imu imu;
             orient_imu_config c = cfg_default();
             c.use_fifo = fifo != 0;
@@ -359,8 +359,8 @@ static void test_scaling(void) {
      * 0x0199 little-endian at OUTX_L_G. ICM-42688 at 0x25 big-endian like the MPU. AK8963 16-bit with
      * ASA 0xB0/0xB4/0xA5 (see sim): AK x = MPU y = 5 uT -> 5 / (0.15 * (1 + 52 * 0.5 / 128)) = 27.7 -> 28. */
     const_src src = still();
-    src.in.gyr.x = OR_R(0.5);
-    src.in.gyr.y = OR_R(-1.0);
+    src.in.gyr.x = ORIENT_R(0.5);
+    src.in.gyr.y = ORIENT_R(-1.0);
     orient_imu imu;
     orient_imu_config c = cfg_default();
     int rc;
@@ -421,7 +421,7 @@ static void test_fifo_bursts(void) {
     const char *names[] = {"mpu9250", "lsm6dso", "icm42688"};
     for (int b = 0; b < 3; b++) {
         const_src src = still();
-        src.in.gyr.z = OR_R(0.25);
+        src.in.gyr.z = ORIENT_R(0.25);
         orient_imu imu;
         orient_imu_config c = cfg_default();
         c.use_mag = false;
@@ -455,7 +455,7 @@ static void test_fifo_overflow(void) {
     for (int b = 0; b < 4; b++) {
         for (int injected = 0; injected < 2; injected++) {
             const_src src = still();
-            src.in.gyr.y = OR_R(-0.75);
+            src.in.gyr.y = ORIENT_R(-0.75);
             orient_imu imu;
             orient_imu_config c = cfg_default();
             c.use_mag = false;
@@ -606,7 +606,7 @@ static int line_of(void *ctx) { return simimu_drdy((const simimu *)ctx); }
 
 static void test_faults(void) {
     const_src src = still();
-    src.in.gyr.x = OR_R(0.3);
+    src.in.gyr.x = ORIENT_R(0.3);
     orient_imu imu;
     orient_imu_config c = cfg_default();
     int rc;
@@ -793,8 +793,8 @@ static void test_calibration(void) {
     orient_calib c = orient_calib_identity();
     orient_imu_sample s;
     memset(&s, 0, sizeof s);
-    s.gyr = (orient_vec3){OR_R(0.11), OR_R(-0.2), OR_R(0.3)};
-    s.acc = (orient_vec3){OR_R(1.5), OR_R(-0.5), OR_R(10.0)};
+    s.gyr = (orient_vec3){ORIENT_R(0.11), ORIENT_R(-0.2), ORIENT_R(0.3)};
+    s.acc = (orient_vec3){ORIENT_R(1.5), ORIENT_R(-0.5), ORIENT_R(10.0)};
     s.mag = (orient_vec3){30, -10, -40};
     s.has_mag = true;
     s.temp_c = 21;
@@ -803,11 +803,11 @@ static void test_calibration(void) {
     CHECK_NEAR(o.acc.z, 10.0, 1e-6);
     CHECK_NEAR(o.mag.y, -10, 1e-6);
     /* gyro bias; accel offset + scale/misalignment; mag hard + soft iron; then mounting "-y+x+z" */
-    c.gyr.offset = (orient_vec3){OR_R(0.01), OR_R(-0.02), OR_R(0.03)};
-    c.acc.offset = (orient_vec3){OR_R(0.5), OR_R(0.5), OR_R(0.2)};
-    c.acc.m = (orient_mat3){{{OR_R(1.01), OR_R(0.02), 0}, {0, OR_R(0.99), 0}, {0, 0, OR_R(1.0)}}};
+    c.gyr.offset = (orient_vec3){ORIENT_R(0.01), ORIENT_R(-0.02), ORIENT_R(0.03)};
+    c.acc.offset = (orient_vec3){ORIENT_R(0.5), ORIENT_R(0.5), ORIENT_R(0.2)};
+    c.acc.m = (orient_mat3){{{ORIENT_R(1.01), ORIENT_R(0.02), 0}, {0, ORIENT_R(0.99), 0}, {0, 0, ORIENT_R(1.0)}}};
     c.mag.offset = (orient_vec3){10, -20, 0};
-    c.mag.m = (orient_mat3){{{2, 0, 0}, {0, OR_R(0.5), 0}, {0, 0, 1}}};
+    c.mag.m = (orient_mat3){{{2, 0, 0}, {0, ORIENT_R(0.5), 0}, {0, 0, 1}}};
     CHECK(orient_mount_from_name("-y+x+z", &c.mount) == ORIENT_OK);
     o = orient_calib_apply(&c, s);
     /* gyro: (0.10, -0.18, 0.27) -> body (0.18, 0.10, 0.27) */
@@ -829,7 +829,7 @@ static void test_calibration(void) {
     CHECK(!o.has_mag && fabs((double)(o.mag.x - 30)) < 1e-9);
     /* mounting preserves vector length (a rotation) for an arbitrary quaternion too */
     c = orient_calib_identity();
-    orient_quat q = orient_quat_normalize(orient_quat_make(OR_R(0.3), OR_R(-0.5), OR_R(0.7), OR_R(0.2)));
+    orient_quat q = orient_quat_normalize(orient_quat_make(ORIENT_R(0.3), ORIENT_R(-0.5), ORIENT_R(0.7), ORIENT_R(0.2)));
     CHECK(orient_mount_from_quat(q, &c.mount) == ORIENT_OK);
     s.acc = (orient_vec3){3, 4, 12};
     o = orient_calib_apply(&c, s);
@@ -886,7 +886,7 @@ static void test_mag_overflow(void) {
 static void test_end_to_end(void) {
     enum { NROWS = 2001 };
     static orient_sim_row rows[NROWS];
-    const orient_vec3 w = {OR_R(0.3), OR_R(-0.2), OR_R(0.5)};
+    const orient_vec3 w = {ORIENT_R(0.3), ORIENT_R(-0.2), ORIENT_R(0.5)};
     const orient_vec3 g_world = {0, 0, (orient_real)G0}, b_world = {0, 20, -40};
     for (int i = 0; i < NROWS; i++) {
         double t = 0.001 * i;

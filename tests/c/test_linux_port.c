@@ -15,10 +15,10 @@
 #include <time.h>
 
 #include "check.h"
-#include "clock.h"
-#include "gpio.h"
-#include "i2c.h"
-#include "imu.h"
+#include "orient/linux/clock.h"
+#include "orient/linux/gpio.h"
+#include "orient/linux/i2c.h"
+#include "orient/imu.h"
 #include "orient/error.h"
 #include "simimu.h"
 

@@ -8,9 +8,9 @@
 #include <string.h>
 
 #include "check.h"
-#include "cobs.h"
-#include "crc32.h"
-#include "frame.h"
+#include "orient/cobs.h"
+#include "orient/crc32.h"
+#include "orient/frame.h"
 #include "orient/error.h"
 
 

@@ -11,8 +11,8 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "command.h"
-#include "frame.h"
+#include "orient/command.h"
+#include "orient/frame.h"
 #include "orient/error.h"
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);

@@ -10,8 +10,8 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "cobs.h"
-#include "frame.h"
+#include "orient/cobs.h"
+#include "orient/frame.h"
 #include "orient/error.h"
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);

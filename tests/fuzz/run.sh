@@ -17,7 +17,7 @@ mkdir -p "$out"
 
 flags=(-g -O1 -std=c99 -D_POSIX_C_SOURCE=200809L -fsanitize=fuzzer,address,undefined
        -fno-sanitize-recover=all -fno-omit-frame-pointer -Wall -Wextra -Werror
-       -I"$root/firmware/core/include" -I"$root/firmware/protocol" -I"$root/firmware/app")
+       -I"$root/firmware/core/include" -I"$root/firmware/protocol/include" -I"$root/firmware/app")
 
 # Sources each harness links (besides itself). Protocol harnesses need firmware/protocol/*.c.
 sources_for() {

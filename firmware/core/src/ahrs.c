@@ -27,63 +27,63 @@
 const orient_ahrs_settings orient_ahrs_default_settings = {
     .integrator = ORIENT_INTEGRATOR_EXP,
     .max_gap = 0.1,
-    .tau_acc = OR_R(2.5),
-    .tau_acc_rest = OR_R(10.0),
-    .tau_mag = OR_R(25.0),
-    .acc_reject = OR_R(100.0), /* effectively off: averaging in frame I needs the accelerations to cancel */
-    .gravity = OR_R(9.81),
-    .bias_clip = OR_R(0.06), /* 3.4 deg/s */
-    .tau_bias_rest = OR_R(10.0),
+    .tau_acc = ORIENT_R(2.5),
+    .tau_acc_rest = ORIENT_R(10.0),
+    .tau_mag = ORIENT_R(25.0),
+    .acc_reject = ORIENT_R(100.0), /* effectively off: averaging in frame I needs the accelerations to cancel */
+    .gravity = ORIENT_R(9.81),
+    .bias_clip = ORIENT_R(0.06), /* 3.4 deg/s */
+    .tau_bias_rest = ORIENT_R(10.0),
     /* In-motion bias Kalman filter: while the bias is unknown its gain is limited only by the low-pass the
      * measurement comes through; it settles at a 4 s time constant. With VQF's values (0.5 deg/s, 0.1 deg/s,
      * 100 s) BROAD 6D is 0.584 deg and simulated 6D 1.83 deg; with these 0.519 and 1.24 (a scalar LMS step with
      * a 2 s time constant before: 0.521 and 1.40; bench/bench_broad.py, bench/bench_sim_accuracy.py). */
-    .bias_sigma_init = OR_R(0.005),     /* 0.29 deg/s */
-    .bias_sigma_motion = OR_R(0.0002), /* 0.011 deg/s */
-    .tau_bias_motion = OR_R(4.0),
+    .bias_sigma_init = ORIENT_R(0.005),     /* 0.29 deg/s */
+    .bias_sigma_motion = ORIENT_R(0.0002), /* 0.011 deg/s */
+    .tau_bias_motion = ORIENT_R(4.0),
     .bias_decim = 5, /* 4 costs 4 % more per update for the same scores */
-    .bias_motion_noise = OR_R(0.01),
+    .bias_motion_noise = ORIENT_R(0.01),
     /* 0 -> 0.1: simulated 9D total 3.52 -> 2.23 deg (hand-held 11.1 -> 3.3), 6D 1.07 -> 1.24; BROAD 9D 1.57 -> 1.59 */
-    .bias_vertical_factor = OR_R(0.1),
-    .tau_bias_var = OR_R(1.0),
-    .tau_bias_mag = OR_R(0.0),
+    .bias_vertical_factor = ORIENT_R(0.1),
+    .tau_bias_var = ORIENT_R(1.0),
+    .tau_bias_mag = ORIENT_R(0.0),
     /* MEMS gyros' sensitivity is specified to +-1..3% and their cross-axis sensitivity to +-1..2% (MPU-9250 datasheet
      * PS-MPU-9250A-01 table 1: +-3% and +-2%); at BROAD's fast rotations (rms 7-9 rad/s) 0.3% drifts 1.5 deg/s */
-    .tau_scale = OR_R(0.4),
-    .scale_clip = OR_R(0.03),
-    .cross_clip = OR_R(0.02),
-    .scale_min_rate = OR_R(2.6),
-    .rest_tau = OR_R(0.1),
-    .rest_th_gyr = OR_R(0.08),
-    .rest_th_acc = OR_R(0.8),
-    .rest_min_t = OR_R(0.5),
-    .rest_th_tilt = OR_R(0.01), /* 0.6 deg; the long run (test_longrun) needs it: 0.005 .. 0.01 */
-    .mag_norm_th = OR_R(0.15),
-    .mag_dip_th = OR_R(0.17), /* in sin(dip): ~10 deg */
-    .mag_min_undisturbed_t = OR_R(0.5),
-    .mag_max_reject_t = OR_R(60.0),
-    .mag_reject_factor = OR_R(2.0),
-    .mag_new_t = OR_R(20.0),
-    .mag_new_first_t = OR_R(5.0),
-    .mag_new_min_gyr = OR_R(0.35), /* 20 deg/s */
-    .tau_mag_ref = OR_R(20.0),
-    .mag_period = OR_R(0.02), /* use the magnetometer at 50 Hz at most */
-    .tau_hi = OR_R(200.0),
-    .hi_pair_t = OR_R(0.05),
-    .hi_min_info = OR_R(0.3),
-    .hi_max = OR_R(100.0),
-    .hi_min = OR_R(3.0),
-    .hi_restart = OR_R(15.0),
+    .tau_scale = ORIENT_R(0.4),
+    .scale_clip = ORIENT_R(0.03),
+    .cross_clip = ORIENT_R(0.02),
+    .scale_min_rate = ORIENT_R(2.6),
+    .rest_tau = ORIENT_R(0.1),
+    .rest_th_gyr = ORIENT_R(0.08),
+    .rest_th_acc = ORIENT_R(0.8),
+    .rest_min_t = ORIENT_R(0.5),
+    .rest_th_tilt = ORIENT_R(0.01), /* 0.6 deg; the long run (test_longrun) needs it: 0.005 .. 0.01 */
+    .mag_norm_th = ORIENT_R(0.15),
+    .mag_dip_th = ORIENT_R(0.17), /* in sin(dip): ~10 deg */
+    .mag_min_undisturbed_t = ORIENT_R(0.5),
+    .mag_max_reject_t = ORIENT_R(60.0),
+    .mag_reject_factor = ORIENT_R(2.0),
+    .mag_new_t = ORIENT_R(20.0),
+    .mag_new_first_t = ORIENT_R(5.0),
+    .mag_new_min_gyr = ORIENT_R(0.35), /* 20 deg/s */
+    .tau_mag_ref = ORIENT_R(20.0),
+    .mag_period = ORIENT_R(0.02), /* use the magnetometer at 50 Hz at most */
+    .tau_hi = ORIENT_R(200.0),
+    .hi_pair_t = ORIENT_R(0.05),
+    .hi_min_info = ORIENT_R(0.3),
+    .hi_max = ORIENT_R(100.0),
+    .hi_min = ORIENT_R(3.0),
+    .hi_restart = ORIENT_R(15.0),
     .mag_delay_comp = false,
-    .latency = OR_R(0.0),
-    .gyr_noise = OR_R(0.00017), /* 0.01 deg/s/sqrt(Hz) */
-    .acc_dir_noise = OR_R(0.005),
-    .mag_dir_noise = OR_R(0.02),
+    .latency = ORIENT_R(0.0),
+    .gyr_noise = ORIENT_R(0.00017), /* 0.01 deg/s/sqrt(Hz) */
+    .acc_dir_noise = ORIENT_R(0.005),
+    .mag_dir_noise = ORIENT_R(0.02),
 };
 
 static orient_real gain(orient_real dt, orient_real tau)
 {
-    return tau > OR_R(0.0) ? dt / (tau + dt) : OR_R(1.0);
+    return tau > ORIENT_R(0.0) ? dt / (tau + dt) : ORIENT_R(1.0);
 }
 
 static orient_real clampr(orient_real x, orient_real lim)
@@ -128,8 +128,8 @@ static void reset_orientation(orient_ahrs *e)
     e->mag_n = 0;
     e->mag_warm_done = false;
     e->initialized = false;
-    e->var_incl = OR_R(1.0);
-    e->var_head = OR_R(4.0);
+    e->var_incl = ORIENT_R(1.0);
+    e->var_head = ORIENT_R(4.0);
 }
 
 void orient_ahrs_init(orient_ahrs *ahrs, const orient_ahrs_settings *settings, orient_mode mode)
@@ -223,7 +223,7 @@ static void bias_feedback(orient_ahrs *e, orient_quat q, orient_vec3 c_world, or
 {
     orient_vec3 cb = orient_quat_rotate(orient_quat_conj(q), c_world);
     orient_real lim = e->s.bias_clip * dt; /* clip the implied rate disagreement to bias_clip */
-    orient_real k = OR_R(1.0) / tau;
+    orient_real k = ORIENT_R(1.0) / tau;
     e->bias.x = clampr(e->bias.x - k * clampr(cb.x, lim), e->s.bias_clip);
     e->bias.y = clampr(e->bias.y - k * clampr(cb.y, lim), e->s.bias_clip);
     e->bias.z = clampr(e->bias.z - k * clampr(cb.z, lim), e->s.bias_clip);
@@ -252,15 +252,15 @@ static void rest_update(orient_ahrs *e, orient_vec3 gyr, const orient_vec3 *acc,
         still = still && orient_vec3_dot(da, da) < s->rest_th_acc * s->rest_th_acc;
         /* and gravity must stay where it was when the stillness began: a rotation that starts slowly keeps the
          * gyro and accelerometer deviations small, but it tilts the accelerometer */
-        if (still && s->rest_th_tilt > OR_R(0.0)) {
-            if (e->rest_t <= OR_R(0.0)) {
+        if (still && s->rest_th_tilt > ORIENT_R(0.0)) {
+            if (e->rest_t <= ORIENT_R(0.0)) {
                 e->rest_acc_ref = e->rest_acc_lp;
             } else {
                 orient_real c = orient_vec3_dot(e->rest_acc_lp, e->rest_acc_ref);
                 orient_real n2 = orient_vec3_dot(e->rest_acc_lp, e->rest_acc_lp) *
                                  orient_vec3_dot(e->rest_acc_ref, e->rest_acc_ref);
                 /* cos^2 of the angle >= 1 - th^2 (about cos^2 th: 1 - th^2 + th^4 / 3, so a hair stricter) */
-                still = c > OR_R(0.0) && c * c >= (OR_R(1.0) - s->rest_th_tilt * s->rest_th_tilt) * n2;
+                still = c > ORIENT_R(0.0) && c * c >= (ORIENT_R(1.0) - s->rest_th_tilt * s->rest_th_tilt) * n2;
             }
         }
     }
@@ -300,7 +300,7 @@ static void rest_update(orient_ahrs *e, orient_vec3 gyr, const orient_vec3 *acc,
         e->bias_p[3] = e->bias_p[3] > pf ? e->bias_p[3] : pf;
         e->bias_p[5] = e->bias_p[5] > pf ? e->bias_p[5] : pf;
     }
-    if (e->rest && dt > OR_R(0.0)) {
+    if (e->rest && dt > ORIENT_R(0.0)) {
         /* At rest the filtered gyro is the bias (ahrs.h: "estimate the bias at rest"). Kalman gain of a constant
          * seen through white noise of density N: one sample of the low-passed gyro counts as a measurement of
          * variance N^2 / dt, so a poorly known bias (start, after motion) is averaged in within a fraction of
@@ -317,7 +317,7 @@ static void rest_update(orient_ahrs *e, orient_vec3 gyr, const orient_vec3 *acc,
         e->bias.y += ky * clampr(e->rest_gyr_lp.y - e->bias.y, s->bias_clip);
         e->bias.z += kz * clampr(e->rest_gyr_lp.z - e->bias.z, s->bias_clip);
         /* covariance: (I - K) P (I - K) + K R K with K diagonal (exact on the diagonal) */
-        orient_real cx = OR_R(1.0) - kx, cy = OR_R(1.0) - ky, cz = OR_R(1.0) - kz;
+        orient_real cx = ORIENT_R(1.0) - kx, cy = ORIENT_R(1.0) - ky, cz = ORIENT_R(1.0) - kz;
         P[0] *= cx;
         P[3] *= cy;
         P[5] *= cz;
@@ -353,7 +353,7 @@ static void integrate(orient_ahrs *e, orient_vec3 w, orient_real dt)
         /* Two-sample coning correction for interval-average rates (Savage 1998, "Strapdown inertial navigation
          * integration algorithm design part 1", J. Guid. Control Dyn. 21(1), eq. 49 with the previous interval):
          * phi = dtheta + (1/12) dtheta_prev x dtheta. */
-        orient_vec3 phi = orient_vec3_add(th, orient_vec3_scale(orient_vec3_cross(e->prev_dtheta, th), OR_R(1.0) / 12));
+        orient_vec3 phi = orient_vec3_add(th, orient_vec3_scale(orient_vec3_cross(e->prev_dtheta, th), ORIENT_R(1.0) / 12));
         e->g = orient_quat_normalize(orient_quat_mul(e->g, orient_quat_exp(phi)));
         break;
     }
@@ -390,7 +390,7 @@ static void motion_bias_update(orient_ahrs *e, orient_quat c, orient_real dt)
     e->bm_count = 0;
     e->bm_dt = 0;
     e->bm_c[0] = e->bm_c[1] = 0;
-    if (!(T > OR_R(0.0))) {
+    if (!(T > ORIENT_R(0.0))) {
         return;
     }
     orient_quat q = orient_quat_mul(e->a, e->g);
@@ -406,7 +406,7 @@ static void motion_bias_update(orient_ahrs *e, orient_quat c, orient_real dt)
     r[6] = r[0] * b.x + r[1] * b.y + r[2] * b.z;
     r[7] = r[3] * b.x + r[4] * b.y + r[5] * b.z;
     int nr = 8;
-    if (s->tau_scale > OR_R(0.0)) {
+    if (s->tau_scale > ORIENT_R(0.0)) {
         /* the latest corrected rate stands for the interval (the low-pass spans seconds, the interval ~10 ms) */
         const orient_real wv[3] = {e->last_w.x, e->last_w.y, e->last_w.z};
         for (int j = 0; j < 2; j++) {
@@ -425,7 +425,7 @@ static void motion_bias_update(orient_ahrs *e, orient_quat c, orient_real dt)
     orient_real k = gain(T, s->tau_acc);
     if (!e->bm_init) {
         for (int i = 0; i < 28; i++) {
-            e->bm_lp1[i] = e->bm_lp[i] = i < nr ? r[i] : OR_R(0.0);
+            e->bm_lp1[i] = e->bm_lp[i] = i < nr ? r[i] : ORIENT_R(0.0);
         }
         e->bm_init = true;
     }
@@ -439,9 +439,9 @@ static void motion_bias_update(orient_ahrs *e, orient_quat c, orient_real dt)
     orient_real tf = s->tau_bias_motion;
     orient_real *P = e->bias_p; /* packed: 00 01 02 11 12 22 */
     orient_real v = sm2 * T / tf;
-    P[0] += P[0] < p0 ? v : OR_R(0.0);
-    P[3] += P[3] < p0 ? v : OR_R(0.0);
-    P[5] += P[5] < p0 ? v : OR_R(0.0);
+    P[0] += P[0] < p0 ? v : ORIENT_R(0.0);
+    P[3] += P[3] < p0 ? v : ORIENT_R(0.0);
+    P[5] += P[5] < p0 ? v : ORIENT_R(0.0);
     if (e->rest) {
         return; /* the rest estimator is better while still */
     }
@@ -466,7 +466,7 @@ static void motion_bias_update(orient_ahrs *e, orient_quat c, orient_real dt)
     orient_real e2 = (ex * ex + ey * ey) / 2;
     e->bm_var += gain(T, s->tau_bias_var) * (e2 - e->bm_var);
     orient_real n0 = s->bias_motion_noise * s->bias_motion_noise;
-    orient_real w = (sm2 * tf / T + sm2) * (OR_R(1.0) + e->bm_var / n0);
+    orient_real w = (sm2 * tf / T + sm2) * (ORIENT_R(1.0) + e->bm_var / n0);
     /* K = P H^T (H P H^T + W)^-1 with H the two low-passed rows of R (2 x 3) */
     const orient_real *h0 = &L[0], *h1 = &L[3];
     const orient_real ph0[3] = {P[0] * h0[0] + P[1] * h0[1] + P[2] * h0[2], P[1] * h0[0] + P[3] * h0[1] + P[4] * h0[2],
@@ -480,7 +480,7 @@ static void motion_bias_update(orient_ahrs *e, orient_quat c, orient_real dt)
     s00 += w;
     s11 += w;
     orient_real det = s00 * s11 - s01 * s01;
-    if (!(det > OR_R(0.0))) {
+    if (!(det > ORIENT_R(0.0))) {
         return;
     }
     orient_real i00 = s11 / det, i01 = -s01 / det, i11 = s00 / det;
@@ -500,10 +500,10 @@ static void motion_bias_update(orient_ahrs *e, orient_quat c, orient_real dt)
     P[4] -= k0[1] * ph0[2] + k1[1] * ph1[2];
     P[5] -= k0[2] * ph0[2] + k1[2] * ph1[2];
     /* rounding must never leave a negative variance (it would turn the rest filter's gain negative) */
-    P[0] = P[0] > OR_R(0.0) ? P[0] : OR_R(0.0);
-    P[3] = P[3] > OR_R(0.0) ? P[3] : OR_R(0.0);
-    P[5] = P[5] > OR_R(0.0) ? P[5] : OR_R(0.0);
-    if (s->bias_vertical_factor > OR_R(0.0)) {
+    P[0] = P[0] > ORIENT_R(0.0) ? P[0] : ORIENT_R(0.0);
+    P[3] = P[3] > ORIENT_R(0.0) ? P[3] : ORIENT_R(0.0);
+    P[5] = P[5] > ORIENT_R(0.0) ? P[5] : ORIENT_R(0.0);
+    if (s->bias_vertical_factor > ORIENT_R(0.0)) {
         /* the world-vertical component of the bias is seen only through tilts of the body, where non-gravity
          * accelerations leak in most: a pseudo-measurement "unchanged" with variance w / factor keeps its gain
          * down (VQF's vertical forgetting, in covariance form): P -= P h2 h2^T P / (h2^T P h2 + w / factor),
@@ -513,8 +513,8 @@ static void motion_bias_update(orient_ahrs *e, orient_quat c, orient_real dt)
                                     P[1] * h2[0] + P[3] * h2[1] + P[4] * h2[2],
                                     P[2] * h2[0] + P[4] * h2[1] + P[5] * h2[2]};
         orient_real s2 = h2[0] * ph2[0] + h2[1] * ph2[1] + h2[2] * ph2[2] + w / s->bias_vertical_factor;
-        if (s2 > OR_R(0.0)) {
-            orient_real is2 = OR_R(1.0) / s2;
+        if (s2 > ORIENT_R(0.0)) {
+            orient_real is2 = ORIENT_R(1.0) / s2;
             P[0] -= ph2[0] * ph2[0] * is2;
             P[1] -= ph2[0] * ph2[1] * is2;
             P[2] -= ph2[0] * ph2[2] * is2;
@@ -543,7 +543,7 @@ static void acc_update(orient_ahrs *e, orient_vec3 acc, orient_real dt)
 {
     const orient_ahrs_settings *s = &e->s;
     orient_real n = orient_vec3_norm(acc);
-    if (!(n > OR_R(0.0)) || (e->acc_n > 0 && orient_fabs(n - s->gravity) > s->acc_reject)) {
+    if (!(n > ORIENT_R(0.0)) || (e->acc_n > 0 && orient_fabs(n - s->gravity) > s->acc_reject)) {
         e->flags |= ORIENT_AHRS_ACC_REJECTED;
         return;
     }
@@ -556,12 +556,12 @@ static void acc_update(orient_ahrs *e, orient_vec3 acc, orient_real dt)
      * with the output shifted over the dataset's lag: 0.389 -> 0.384); a shorter time constant at rest is worse. */
     orient_real tau = e->rest && s->tau_acc_rest > s->tau_acc ? s->tau_acc_rest : s->tau_acc;
     orient_real k = gain(dt, tau);
-    e->acc_n += OR_R(1.0);
-    bool warm = k >= OR_R(1.0) / e->acc_n;
+    e->acc_n += ORIENT_R(1.0);
+    bool warm = k >= ORIENT_R(1.0) / e->acc_n;
     if (!warm) {
-        k = OR_R(1.0) / e->acc_n;
+        k = ORIENT_R(1.0) / e->acc_n;
     } else {
-        e->acc_n = OR_R(1.0) / k; /* cap: the warm-up is over */
+        e->acc_n = ORIENT_R(1.0) / k; /* cap: the warm-up is over */
     }
     /* two cascaded first-order stages (critically damped second order): a single stage passes v/tau of the
      * velocity change straight through, the cascade's impulse response starts at zero so translation cancels */
@@ -571,17 +571,17 @@ static void acc_update(orient_ahrs *e, orient_vec3 acc, orient_real dt)
     /* rotate a so that the filtered gravity points up: shortest rotation v -> (0, 0, 1) */
     orient_vec3 v = orient_vec3_normalize(orient_quat_rotate(e->a, e->acc_lp));
     orient_quat c;
-    orient_real cw2 = (v.z + OR_R(1.0)) / 2;
+    orient_real cw2 = (v.z + ORIENT_R(1.0)) / 2;
     if (cw2 > ORIENT_EPSILON) {
         orient_real cw = orient_sqrt(cw2);
-        orient_real f = OR_R(0.5) / cw;
+        orient_real f = ORIENT_R(0.5) / cw;
         c = orient_quat_make(cw, v.y * f, -v.x * f, 0);
     } else {
         c = orient_quat_make(0, 1, 0, 0); /* upside down: any horizontal axis */
     }
     e->a = orient_quat_normalize(orient_quat_mul(c, e->a));
 
-    if (s->tau_bias_motion > OR_R(0.0) && warm) {
+    if (s->tau_bias_motion > ORIENT_R(0.0) && warm) {
         motion_bias_update(e, c, dt);
     }
     /* inclination variance: the filtered direction's noise plus what the gyro adds meanwhile */
@@ -639,10 +639,10 @@ static void hard_iron_update(orient_ahrs *e, orient_vec3 mag, double t)
     e->hi_ref_u = u;
     e->hi_ref_g = e->g;
     e->hi_ref_t = t;
-    if (span > OR_R(4.0) * s->hi_pair_t) {
+    if (span > ORIENT_R(4.0) * s->hi_pair_t) {
         return; /* too long apart (gap, missing magnetometer): frame I may have drifted */
     }
-    orient_real lam = OR_R(1.0) - gain(span, s->tau_hi);
+    orient_real lam = ORIENT_R(1.0) - gain(span, s->tau_hi);
     /* unknowns x = (delay, bx, by, bz); row j of the model: dp_j = du_j delay + D_j b */
     const orient_real dpv[3] = {dp.x, dp.y, dp.z}, duv[3] = {du.x, du.y, du.z};
     orient_real *A = e->hi_A; /* packed symmetric 4x4, row-major upper triangle: 00 01 02 03 11 12 13 22 23 33 */
@@ -735,11 +735,11 @@ static void mag_update(orient_ahrs *e, orient_vec3 mag, double t, orient_real dt
         dt = dt_gyr;
     }
     e->mag_t_last = t;
-    if (s->tau_hi > OR_R(0.0)) {
+    if (s->tau_hi > ORIENT_R(0.0)) {
         hard_iron_update(e, mag, t);
         /* undo the estimated delay (m(t) = m_meas - delay w x m) where it is plausible, then the hard iron */
         orient_real dl = e->hi_delay;
-        if (s->mag_delay_comp && dl > OR_R(0.0) && dl < OR_R(0.05)) {
+        if (s->mag_delay_comp && dl > ORIENT_R(0.0) && dl < ORIENT_R(0.05)) {
             mag = orient_vec3_add(mag, orient_vec3_scale(orient_vec3_cross(e->last_w, mag), dl));
         }
         mag = orient_vec3_sub(mag, e->hi);
@@ -747,7 +747,7 @@ static void mag_update(orient_ahrs *e, orient_vec3 mag, double t, orient_real dt
     orient_quat q6 = orient_quat_mul(e->a, e->g);
     orient_vec3 me = orient_quat_rotate(q6, mag);
     orient_real norm = orient_vec3_norm(me);
-    if (!(norm > OR_R(0.0))) {
+    if (!(norm > ORIENT_R(0.0))) {
         e->flags |= ORIENT_AHRS_MAG_REJECTED;
         return;
     }
@@ -811,29 +811,29 @@ static void mag_update(orient_ahrs *e, orient_vec3 mag, double t, orient_real dt
      * reference field yet (nothing better to go by); once there is one, a disturbed sample is left out of the
      * average too (a magnet brought near in the first tau_mag seconds turned the heading by degrees) */
     bool skip_warm = !e->mag_warm_done && e->mag_dist && e->mag_have_ref && e->mag_n > 0;
-    if (e->mag_n < OR_R(1e6) && !skip_warm) {
-        e->mag_n += OR_R(1.0);
+    if (e->mag_n < ORIENT_R(1e6) && !skip_warm) {
+        e->mag_n += ORIENT_R(1.0);
     }
     if (!e->mag_warm_done && !skip_warm) {
         orient_real kn = gain(dt, s->tau_mag);
-        if (OR_R(1.0) / e->mag_n > kn) {
-            if (k < OR_R(1.0) / e->mag_n) {
-                k = OR_R(1.0) / e->mag_n;
+        if (ORIENT_R(1.0) / e->mag_n > kn) {
+            if (k < ORIENT_R(1.0) / e->mag_n) {
+                k = ORIENT_R(1.0) / e->mag_n;
             }
         } else {
             e->mag_warm_done = true;
         }
     }
-    if (k > OR_R(0.0)) {
+    if (k > ORIENT_R(0.0)) {
         orient_real ang = k * err;
         orient_quat rz;
-        if (orient_fabs(ang) < OR_R(0.1)) {
+        if (orient_fabs(ang) < ORIENT_R(0.1)) {
             rz = orient_quat_make(1, 0, 0, ang / 2); /* normalized below; angle error ang^3/24 */
         } else {
             rz = orient_quat_make(orient_cos(ang / 2), 0, 0, orient_sin(ang / 2));
         }
         e->h = orient_quat_normalize(orient_quat_mul(rz, e->h));
-        if (s->tau_bias_mag > OR_R(0.0) && e->mag_warm_done) {
+        if (s->tau_bias_mag > ORIENT_R(0.0) && e->mag_warm_done) {
             bias_feedback(e, orient_quat_mul(e->h, q6), orient_vec3_make(0, 0, ang), dt, s->tau_bias_mag);
         }
         e->var_head += k * (s->mag_dir_noise * s->mag_dir_noise - e->var_head);
@@ -901,7 +901,7 @@ uint32_t orient_ahrs_update(orient_ahrs *ahrs, double t, orient_vec3 gyr, const 
     } else {
         rest_update(e, gyr, acc, 0);
     }
-    orient_real dt_eff = first ? OR_R(0.0) : dt;
+    orient_real dt_eff = first ? ORIENT_R(0.0) : dt;
     if (acc) {
         acc_update(e, *acc, dt_eff);
     }
@@ -926,7 +926,7 @@ orient_quat orient_ahrs_quat(const orient_ahrs *ahrs)
     if (ahrs->mode == ORIENT_MODE_9D) {
         q = orient_quat_mul(ahrs->h, q);
     }
-    if (ahrs->s.latency > OR_R(0.0)) {
+    if (ahrs->s.latency > ORIENT_R(0.0)) {
         /* predict the output over the sensor's delay with the latest rate (the state itself is not changed) */
         q = orient_quat_mul(q, orient_quat_exp(orient_vec3_scale(ahrs->last_w, ahrs->s.latency)));
     }

@@ -43,9 +43,9 @@ orient_quat orient_quat_from_rpy(orient_vec3 rpy)
     /* qz(yaw) (x) qy(pitch) (x) qx(roll), expanded; not sign-folded. */
     orient_real cr, sr, cp, sp, cy, sy;
     if (!vec3_isfinite(rpy)) return orient_quat_identity();
-    cr = orient_cos(OR_R(0.5) * rpy.x); sr = orient_sin(OR_R(0.5) * rpy.x);
-    cp = orient_cos(OR_R(0.5) * rpy.y); sp = orient_sin(OR_R(0.5) * rpy.y);
-    cy = orient_cos(OR_R(0.5) * rpy.z); sy = orient_sin(OR_R(0.5) * rpy.z);
+    cr = orient_cos(ORIENT_R(0.5) * rpy.x); sr = orient_sin(ORIENT_R(0.5) * rpy.x);
+    cp = orient_cos(ORIENT_R(0.5) * rpy.y); sp = orient_sin(ORIENT_R(0.5) * rpy.y);
+    cy = orient_cos(ORIENT_R(0.5) * rpy.z); sy = orient_sin(ORIENT_R(0.5) * rpy.z);
     return orient_quat_make(cy * cp * cr + sy * sp * sr, cy * cp * sr - sy * sp * cr,
                             cy * sp * cr + sy * cp * sr, sy * cp * cr - cy * sp * sr);
 }
@@ -105,7 +105,7 @@ orient_quat orient_quat_from_zxz(orient_vec3 zxz)
     /* qz(a) (x) qx(b) (x) qz(c), expanded; not sign-folded. */
     orient_real ha, hb, hc;
     if (!vec3_isfinite(zxz)) return orient_quat_identity();
-    ha = OR_R(0.5) * zxz.x; hb = OR_R(0.5) * zxz.y; hc = OR_R(0.5) * zxz.z;
+    ha = ORIENT_R(0.5) * zxz.x; hb = ORIENT_R(0.5) * zxz.y; hc = ORIENT_R(0.5) * zxz.z;
     return orient_quat_make(orient_cos(hb) * orient_cos(ha + hc), orient_sin(hb) * orient_cos(ha - hc),
                             orient_sin(hb) * orient_sin(ha - hc), orient_cos(hb) * orient_sin(ha + hc));
 }

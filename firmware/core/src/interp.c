@@ -40,7 +40,7 @@ orient_quat orient_quat_slerp(orient_quat a, orient_quat b, orient_real t)
     /* Nearly parallel: sin(phi) -> 0 makes the weights 0/0. nlerp deviates from the geodesic by at most
      * phi^3 / 60 rad, far below eps for phi < sqrt(eps). */
     if (phi < ORIENT_SQRT_EPSILON) return orient_quat_nlerp(a, b, t);
-    sphi = OR_R(0.5) * nd * ns; /* sin(phi), without another sin() */
+    sphi = ORIENT_R(0.5) * nd * ns; /* sin(phi), without another sin() */
     ka = orient_sin((1 - t) * phi) / sphi;
     kb = orient_sin(t * phi) / sphi;
     return orient_quat_normalize(orient_quat_make(ka * a.w + kb * b.w, ka * a.x + kb * b.x,

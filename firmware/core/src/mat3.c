@@ -112,7 +112,7 @@ orient_mat3 orient_mat3_from_axis_angle(orient_vec3 axis, orient_real angle)
     orient_mat3 r;
     if (!isfinite(angle) || !(orient_vec3_dot(u, u) > 0)) return orient_mat3_identity();
     s = orient_sin(angle);
-    h = orient_sin(OR_R(0.5) * angle);
+    h = orient_sin(ORIENT_R(0.5) * angle);
     c1 = 2 * h * h;
     r.m[0][0] = 1 - c1 * (u.y * u.y + u.z * u.z);
     r.m[1][1] = 1 - c1 * (u.x * u.x + u.z * u.z);

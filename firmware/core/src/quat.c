@@ -109,12 +109,12 @@ static orient_quat quat_exp_th2(orient_vec3 v, orient_real th2)
 {
     orient_real c, k, th;
     if (th2 < ORIENT_SQRT_EPSILON) {
-        c = 1 - th2 * OR_R(0.125);
-        k = OR_R(0.5) - th2 * (OR_R(1.0) / OR_R(48.0));
+        c = 1 - th2 * ORIENT_R(0.125);
+        k = ORIENT_R(0.5) - th2 * (ORIENT_R(1.0) / ORIENT_R(48.0));
     } else {
         th = orient_sqrt(th2);
-        c = orient_cos(OR_R(0.5) * th);
-        k = orient_sin(OR_R(0.5) * th) / th;
+        c = orient_cos(ORIENT_R(0.5) * th);
+        k = orient_sin(ORIENT_R(0.5) * th) / th;
     }
     return orient_quat_make(c, k * v.x, k * v.y, k * v.z);
 }
@@ -157,8 +157,8 @@ orient_quat orient_quat_from_axis_angle(orient_vec3 axis, orient_real angle)
     orient_vec3 u = orient_vec3_normalize(axis);
     orient_real s;
     if (!isfinite(angle) || !(orient_vec3_dot(u, u) > 0)) return orient_quat_identity();
-    s = orient_sin(OR_R(0.5) * angle);
-    return orient_quat_make(orient_cos(OR_R(0.5) * angle), s * u.x, s * u.y, s * u.z);
+    s = orient_sin(ORIENT_R(0.5) * angle);
+    return orient_quat_make(orient_cos(ORIENT_R(0.5) * angle), s * u.x, s * u.y, s * u.z);
 }
 
 void orient_quat_to_axis_angle(orient_quat q, orient_vec3 *axis, orient_real *angle)
@@ -191,7 +191,7 @@ orient_quat orient_quat_integrate(orient_quat q, orient_vec3 omega, orient_real 
     d = n2 - 1;
     if (orient_fabs(d) < ORIENT_SQRT_EPSILON) {
         /* One Newton step for 1/sqrt(n2) about 1: 1 - d/2, error 3 d^2/8 < eps (d < sqrt(eps)). */
-        return quat_scale(p, OR_R(1.0) - OR_R(0.5) * d);
+        return quat_scale(p, ORIENT_R(1.0) - ORIENT_R(0.5) * d);
     }
     return orient_quat_normalize(p); /* far from unit, zero or non-finite input */
 }

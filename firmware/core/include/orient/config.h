@@ -16,7 +16,7 @@
 typedef double orient_real;
 #define ORIENT_EPSILON 2.220446049250313e-16
 #define ORIENT_SQRT_EPSILON 1.4901161193847656e-08 /* sqrt(ORIENT_EPSILON) */
-#define OR_R(x) (x)
+#define ORIENT_R(x) (x)
 #define orient_sqrt sqrt
 #define orient_sin sin
 #define orient_cos cos
@@ -30,7 +30,7 @@ typedef double orient_real;
 typedef float orient_real;
 #define ORIENT_EPSILON 1.1920929e-07f
 #define ORIENT_SQRT_EPSILON 3.4526698e-04f /* sqrt(ORIENT_EPSILON) */
-#define OR_R(x) (x##f)
+#define ORIENT_R(x) (x##f)
 #define orient_sqrt sqrtf
 #define orient_sin sinf
 #define orient_cos cosf
@@ -42,6 +42,6 @@ typedef float orient_real;
 #define orient_fmod fmodf
 #endif
 
-#define ORIENT_PI OR_R(3.14159265358979323846)
+#define ORIENT_PI ORIENT_R(3.14159265358979323846)
 
 #endif /* ORIENT_CONFIG_H */

@@ -13,7 +13,7 @@
 #ifndef ORIENT_ICM42688_H
 #define ORIENT_ICM42688_H
 
-#include "imu.h"
+#include "orient/imu.h"
 
 #define ICM42688_ADDR_DEFAULT 0x68      /* AP_AD0 low; 0x69 high */
 #define ICM42688_REG_DEVICE_CONFIG 0x11 /* [0] SOFT_RESET_CONFIG; wait 1 ms after it */

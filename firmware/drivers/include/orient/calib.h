@@ -17,7 +17,7 @@
 #ifndef ORIENT_CALIB_H
 #define ORIENT_CALIB_H
 
-#include "imu.h"
+#include "orient/imu.h"
 
 typedef struct {
     orient_vec3 offset;

@@ -7,7 +7,7 @@
 #ifndef ORIENT_LIS3MDL_H
 #define ORIENT_LIS3MDL_H
 
-#include "imu.h"
+#include "orient/imu.h"
 
 #define LIS3MDL_ADDR_LOW 0x1C        /* SDO/SA1 low (DS10530, I2C operation) */
 #define LIS3MDL_ADDR_HIGH 0x1E       /* SDO/SA1 high */

@@ -10,7 +10,7 @@
 #ifndef ORIENT_MPU6XXX_H
 #define ORIENT_MPU6XXX_H
 
-#include "imu.h"
+#include "orient/imu.h"
 
 #define MPU_ADDR_DEFAULT 0x68      /* AD0 low; 0x69 with AD0 high (PS-9250, I2C interface) */
 

@@ -13,7 +13,7 @@
 #include <stddef.h>
 #include <stdint.h>
 #include "orient/types.h"
-#include "bus.h"
+#include "orient/bus.h"
 
 typedef struct {
     orient_vec3 gyr; /* rad/s, sensor frame */
@@ -81,7 +81,7 @@ typedef enum {
     ORIENT_IMU_ICM42688
 } orient_imu_part;
 
-#include "imu_state.h" /* struct orient_imu: immutable config + mutable driver state, no heap */
+#include "orient/imu_state.h" /* struct orient_imu: immutable config + mutable driver state, no heap */
 
 orient_imu_part orient_imu_part_from_name(const char *name);
 const char *orient_imu_part_name(orient_imu_part part);

@@ -6,7 +6,7 @@
 #ifndef ORIENT_AK8963_H
 #define ORIENT_AK8963_H
 
-#include "imu.h"
+#include "orient/imu.h"
 
 #define AK8963_ADDR 0x0C          /* inside the MPU-9250: CAD1 = CAD0 = 0 */
 #define AK8963_REG_WIA 0x00       /* WIA: device ID, reads 0x48 */

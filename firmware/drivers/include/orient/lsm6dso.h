@@ -6,7 +6,7 @@
 #ifndef ORIENT_LSM6DSO_H
 #define ORIENT_LSM6DSO_H
 
-#include "imu.h"
+#include "orient/imu.h"
 
 #define LSM6DSO_ADDR_DEFAULT 0x6A     /* SDO/SA0 low; 0x6B high (DS12140 I2C serial interface section) */
 #define LSM6DSO_REG_FIFO_CTRL3 0x09   /* [7:4] BDR_GY, [3:0] BDR_XL: batch data rates (ODR codes) */

@@ -13,7 +13,7 @@
 #include <stdbool.h>
 #include <stdint.h>
 
-#include "frame.h"
+#include "orient/frame.h"
 
 typedef enum {
     ORIENT_CMD_START = 0x01,

@@ -6,7 +6,7 @@
 #ifndef ORIENT_QMC5883L_H
 #define ORIENT_QMC5883L_H
 
-#include "imu.h"
+#include "orient/imu.h"
 
 #define QMC5883L_ADDR 0x0D
 #define QMC5883L_REG_DATA 0x00        /* X LSB, X MSB, Y LSB, Y MSB, Z LSB, Z MSB */

@@ -17,7 +17,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#include "bus.h"
+#include "orient/bus.h"
 
 #define ORIENT_I2C_RETRIES 3
 #define ORIENT_I2C_MAX_XFER 255 /* longest single read/write this port issues (i2c_msg len is u16; kernel caps 8 KiB) */
