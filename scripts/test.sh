@@ -42,5 +42,12 @@ if [ ${#missing[@]} -gt 0 ]; then
 fi
 bash scripts/cross.sh
 
+# Each scripts/ci/*.sh is one more self-contained check (installs what it needs, exits non-zero on failure).
+for step in scripts/ci/*.sh; do
+  [ -e "$step" ] || continue
+  echo "== $step =="
+  bash "$step"
+done
+
 echo "== Python tests =="
 ORIENT_BUILD_DIR="$root/build" .venv/bin/python -m pytest -c tests/pytest.ini tests/python "$@"
