@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Orient: firmware (portable C99 core, drivers, Linux board port, orientd), simulated IMU devices, C tests.
 cmake_minimum_required(VERSION 3.16)
 project(orient VERSION 0.1.0 LANGUAGES C)

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # C benchmarks (not tests): each bench/bench_*.c is an executable that prints its figures.
 file(GLOB ORIENT_C_BENCH CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.c)
 foreach(src ${ORIENT_C_BENCH})

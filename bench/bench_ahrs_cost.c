@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * bench_ahrs_cost.c - cost of one estimator update (Benchmark 4, issue 4), driven by bench/bench_cost.sh.
  *

@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: MIT
 """Benchmark 1: orientation accuracy on the twelve BROAD trials, Orient next to VQF, Fusion and Madgwick.
 
 Data and scoring: D. Laidig, M. Caruso, A. Cereatti, T. Seel, "BROAD - A Benchmark for Robust Inertial

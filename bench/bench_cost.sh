@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: MIT
 # Benchmark 4 (issue 4): cost of one estimator update, Orient next to x-io Fusion (C) and VQF (C++), all built here
 # with the same compiler family and flags (gcc/g++ 12, -O2), driven by the same harness (bench/bench_ahrs_cost.c) on
 # the same input (a BROAD trial, or generated data where ../shared is absent), in one run:

@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: MIT
 """Benchmark 3 (issue 4): strapdown integration accuracy of `orientd --replay --mode gyro`.
 
 Noise-free simulated motion (imusim, `noise_free=True`) for 60 s at 50, 100, 200 and 400 Hz: constant body rates up

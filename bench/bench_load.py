@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: MIT
 """Load benchmark (issue 7, "Load"): ``orientd --imu sim`` streams 1 kHz orientation frames in real time into a
 pseudo-terminal while the host tool ``orient log`` records them through pyserial, for ``--duration`` seconds
 (600 = the issue's 10 minutes; default 60). Prints figures and asserts nothing (a benchmark, not a test):

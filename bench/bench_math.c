@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * bench_math.c - cost of the rotation core's hot operations, each next to peers measured in the same run:
  *   naive-double : textbook double-precision code written here (two full products for rotate, acos slerp)

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: MIT
 # Build and run bench/bench_math.c with x-io Fusion's FusionMath.h as a peer. Fusion's sources are fetched
 # (pip download of the imufusion sdist) and unpacked under /tmp; nothing of Fusion enters the repository.
 # Usage: bash bench/bench_math.sh [iterations]

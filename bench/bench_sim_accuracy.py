@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: MIT
 """Benchmark 2: the BROAD table on simulated traces with known truth (``imusim generate``).
 
 Scenarios cover static, slow and fast rotation, translation (hand-held), magnetic disturbance, gyro bias with rests,

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: MIT
 # Benchmark: RSS and CPU load of `orientd --imu sim` streaming 1 kHz orientation frames (all content) in real time
 # to a pseudo-terminal for ~20 s, read and decoded by a reader (orient.protocol). Prints figures; asserts nothing.
 #   usage: bash bench/bench_stream.sh [SECONDS]      env: ORIENT_BUILD_DIR (default build), ORIENT_VENV (.venv)

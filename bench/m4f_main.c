@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * m4f_main.c - a small bare-metal image that runs the Orient estimator (9D) on a Cortex-M4F, built and sized by
  * scripts/cross.sh. It proves the portable core links with no OS: only the core's sources, libm and this file.

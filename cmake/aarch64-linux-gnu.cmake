@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Cross toolchain for aarch64-linux-gnu (Debian's gcc-aarch64-linux-gnu). The C tests run under qemu-user:
 # CMAKE_CROSSCOMPILING_EMULATOR makes ctest (and add_test commands) prefix them with qemu-aarch64 -L /usr/aarch64-linux-gnu.
 # Used by scripts/cross.sh:  cmake -S . -B build-aarch64-linux-gnu -DCMAKE_TOOLCHAIN_FILE=cmake/aarch64-linux-gnu.cmake

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Cross toolchain for arm-linux-gnueabihf (Debian's gcc-arm-linux-gnueabihf). The C tests run under qemu-user:
 # CMAKE_CROSSCOMPILING_EMULATOR makes ctest (and add_test commands) prefix them with qemu-arm -L /usr/arm-linux-gnueabihf.
 # Used by scripts/cross.sh:  cmake -S . -B build-arm-linux-gnueabihf -DCMAKE_TOOLCHAIN_FILE=cmake/arm-linux-gnueabihf.cmake

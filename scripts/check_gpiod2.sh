@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: MIT
 # Compile-check the libgpiod 2.x data-ready path of firmware/linux/gpio.c (Debian 12 ships libgpiod 1.6 only).
 #
 # The PyPI sdist of the `gpiod` Python bindings vendors the libgpiod 2.x C library (lib/*.c, include/gpiod.h).

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: MIT
 # Cross-builds for the boards, and the bare-metal size check.
 #   scripts/cross.sh [aarch64] [armhf] [m4f]      (default: all three)
 # aarch64 / armhf: configure with cmake/<triple>.cmake (Debian's cross gcc), build, and run the C tests (CTest)

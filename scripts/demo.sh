@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: MIT
 # Orient's main job, end to end: set up, build, then track orientation.
 #
 # Without --port: orientd runs on the simulated IMU (the real MPU-9250 driver against a register-level

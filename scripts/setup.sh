@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: MIT
 # Set up a machine for Orient: system packages (Debian 12), a Python venv with the host tool and the
 # simulator, and the firmware build. Idempotent: run it as often as you like.
 #   ORIENT_BUILD  build folder (default: build)

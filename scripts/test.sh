@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: MIT
 # Set up and run every Orient test: the C tests (CTest) in a normal build and in an
 # AddressSanitizer + UndefinedBehaviorSanitizer build, a clang build, a build with the core in
 # double precision, a bounded fuzzing run, the ARM cross-builds with their

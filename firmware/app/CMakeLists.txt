@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Hosted (stdio) parts shared by orientd and the tests: trace reader, replay. orientd.c holds main().
 file(GLOB ORIENT_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.c)
 list(REMOVE_ITEM ORIENT_APP_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/orientd.c)

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * ahrs_params.c - estimator settings by name (see ahrs_params.h).
  */

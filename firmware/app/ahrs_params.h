@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * ahrs_params.h - estimator settings by name, for `orientd --replay ... --set NAME=VALUE` (tuning an estimator to a
  * sensor without rebuilding; the names are the fields of orient_ahrs_settings in orient/ahrs_state.h).

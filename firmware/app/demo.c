@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * demo.c - `orientd --demo`: the rotation core at work, printed. Every number below is computed by the core
  * (orient/quat.h, euler.h, interp.h, mat3.h) at run time; nothing is canned.

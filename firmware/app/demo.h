@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * demo.h - `orientd --demo`: prints computed output showing the rotation core at work.
  * Implemented in demo.c by the C core engineer; orientd.c's main dispatches to it.

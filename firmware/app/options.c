@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * options.c - orientd flags and config file (see options.h). One table of keys serves both, so every flag can be
  * written in the file under the same name.

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * options.h - orientd's settings from command-line flags and/or a config file (`key = value` lines whose keys are
  * the long flag names without "--"; flags given on the command line override the file). See orientd --help.

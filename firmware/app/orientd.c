@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * orientd - the Orient board program (README.md; wire protocol in docs/PROTOCOL.md; flags: orientd --help).
  *

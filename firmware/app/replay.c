@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * replay.c - `orientd --replay TRACE|- [--mode gyro|6d|9d] [--integrator euler|exp|exp-coning] [--max-gap S]
  *            [--latency S] [--set NAME=VALUE]...` (--set: any estimator setting by name, see ahrs_params.h)

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * replay.h - `orientd --replay TRACE|- [--mode gyro|6d|9d] ...` (CONVENTIONS.md, "Replay contract").
  * Implemented in replay.c by the estimator engineer; orientd.c's main dispatches to it.

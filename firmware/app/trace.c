@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * trace.c - strict, one-pass reader of Orient trace files (see trace.h for the decisions it makes).
  *

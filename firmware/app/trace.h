@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * trace.h - strict reader of Orient trace files (../shared/CONVENTIONS.md, "Trace files").
  *

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # The portable core: only <math.h>, <stdint.h>, <stddef.h>, <stdbool.h> may be included here.
 file(GLOB ORIENT_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.c)
 orient_library(orient_core ${ORIENT_CORE_SOURCES})

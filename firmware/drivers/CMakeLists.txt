@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # IMU drivers: portable C behind orient_bus (bus.h); no OS calls.
 file(GLOB ORIENT_DRIVER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.c)
 orient_library(orient_drivers ${ORIENT_DRIVER_SOURCES})

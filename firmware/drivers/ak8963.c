@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* ak8963.c - AK8963 magnetometer driver (register sources: ak8963.h). */
 #include "orient/ak8963.h"
 

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* calib.c - mounting and calibration (see calib.h). */
 #include "orient/calib.h"
 

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* drv_util.c - bounded-retry bus wrappers and table helpers for the part drivers (see drv_util.h). */
 #include "drv_util.h"
 

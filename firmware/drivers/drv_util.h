@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * drv_util.h - helpers shared by the part drivers in this folder (not a public interface).
  *

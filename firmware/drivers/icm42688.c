@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* icm42688.c - ICM-42688-P driver (register sources: icm42688.h). */
 #include "orient/icm42688.h"
 

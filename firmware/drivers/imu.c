@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* imu.c - one interface over every supported part: dispatch by part, magnetometer, conversion to SI. */
 #include "orient/imu.h"
 

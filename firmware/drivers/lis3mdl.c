@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* lis3mdl.c - LIS3MDL magnetometer driver (register sources: lis3mdl.h). Axes taken as the IMU's. */
 #include "orient/lis3mdl.h"
 

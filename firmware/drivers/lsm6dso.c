@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* lsm6dso.c - LSM6DSO driver (register sources: lsm6dso.h). */
 #include "orient/lsm6dso.h"
 

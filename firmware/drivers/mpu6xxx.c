@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* mpu6xxx.c - MPU-6050/6500/9250 driver (register sources: mpu6xxx.h). */
 #include "orient/mpu6xxx.h"
 

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* qmc5883l.c - QMC5883L magnetometer driver (register sources: qmc5883l.h). Axes taken as the IMU's. */
 #include "orient/qmc5883l.h"
 

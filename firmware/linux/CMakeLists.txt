@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Linux board port: i2c-dev, libgpiod data-ready, termios serial, monotonic time.
 file(GLOB ORIENT_LINUX_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.c)
 orient_library(orient_linux ${ORIENT_LINUX_SOURCES})

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * clock.c - CLOCK_MONOTONIC helpers (see clock.h).
  */

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * gpio.c - data-ready edges through libgpiod (1.6 or 2.x API, chosen at build time) or a timerfd (see gpio.h).
  */

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * i2c.c - orient_bus over Linux i2c-dev (see i2c.h). Uses the raw ioctls of <linux/i2c-dev.h>, no libi2c.
  */

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * notify.c - sd_notify(3) datagrams (see notify.h). The socket path may start with '@' (abstract namespace).
  */

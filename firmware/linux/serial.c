@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * serial.c - raw termios / stdio / pty output with a whole-frame ring buffer (see serial.h).
  */

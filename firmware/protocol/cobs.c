@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * cobs.c - COBS encode/decode (see cobs.h). Each block is a code byte c followed by c-1 non-zero data bytes;
  * c < 0xFF means a zero follows the block (except after the last block), c == 0xFF means 254 bytes, no zero.

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * command.c - COMMAND parsing, validation and REPLY building (see command.h, docs/PROTOCOL.md).
  * Every handler first checks the argument length and every value, and only then writes the configuration.

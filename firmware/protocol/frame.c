@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * frame.c - Orient wire protocol v1 packets and the incremental stream decoder (see frame.h, docs/PROTOCOL.md).
  * Fields are written byte by byte in little-endian order, so the code is independent of the host's byte order.

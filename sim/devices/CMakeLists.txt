@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Register-level simulated IMUs that the real drivers talk to through orient_bus.
 file(GLOB ORIENT_SIM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.c)
 orient_library(orient_sim ${ORIENT_SIM_SOURCES})

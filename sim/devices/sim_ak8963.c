@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * sim_ak8963.c - simulated AK8963 (registers: firmware/drivers/ak8963.h; AK8963 datasheet 8.3), on the bus
  * only while the MPU-9250's I2C bypass is on. Models: WIA 0x48, CNTL1 modes (power-down, single,

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * sim_icm42688.c - simulated ICM-42688-P (registers: firmware/drivers/icm42688.h; DS-000347). Models: bank 0
  * (other banks read 0, writes ignored), power-on defaults (INTF_CONFIG0 0x30, GYRO/ACCEL_CONFIG0 0x06,

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * sim_lsm6dso.c - simulated LSM6DSO (registers: firmware/drivers/lsm6dso.h; DS12140 sec. 9). Models:
  * power-on defaults (CTRL3_C 0x04, CTRL9_XL 0xE0), SW_RESET (busy 50 us), separate accel and gyro ODRs

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * sim_mpu.c - simulated MPU-6050 / MPU-6500 / MPU-9250 (registers: firmware/drivers/mpu6xxx.h; RM-6050
  * rev 4.2, RM-9250 rev 1.6). Models: power-on defaults (PWR_MGMT_1 0x40 on the 6050, 0x01 on 6500/9250),

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* simdev.c - helpers shared by the simulated devices (see simdev.h). */
 #include "simdev.h"
 

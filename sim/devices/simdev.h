@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * simdev.h - inside the simulated IMUs (not a public interface): one device on the simulated bus, and
  * the helpers every device model shares (sample clock, conversion to counts, low-pass, byte order).

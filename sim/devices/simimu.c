@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* simimu.c - the simulated board: bus routing by address, simulated clock, faults, sources (simimu.h). */
 #include "simimu.h"
 

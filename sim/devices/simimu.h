@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * simimu.h - register-level simulated IMUs behind the same orient_bus the real drivers use.
  *

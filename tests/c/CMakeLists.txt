@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Every tests/c/test_*.c is one CTest test, linked against all Orient libraries.
 file(GLOB ORIENT_C_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.c)
 if(NOT TARGET orient_linux)

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * check.h - minimal assertion helpers for the C tests (one test file = one executable = one CTest test).
  *

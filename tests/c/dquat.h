@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * dquat.h - a plain double-precision quaternion reference for the C tests: the tests' own math, independent of the
  * core under test (Hamilton, scalar first, as orient/types.h).

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * test_ahrs.c - unit tests of the attitude estimator (orient/ahrs.h): integration step, gaps, bad input,
  * initialization, rest detection and bias estimation, acceleration and magnetic disturbance rejection (also

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * test_command.c - the device-side command parser (firmware/protocol/command.c): every command of the table in
  * docs/PROTOCOL.md, malformed and unknown commands answered with an error reply, gyro calibration, and random

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * test_drivers.c - the real drivers (firmware/drivers) against the simulated devices (sim/devices):
  * identification, configuration registers, scaling and byte order, saturation, FIFO bursts, overflow and

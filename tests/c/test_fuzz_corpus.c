@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * test_fuzz_corpus.c - every input under tests/fuzz/corpus/<target>/ through that target's libFuzzer harness
  * (tests/fuzz/fuzz_<target>.c), without libFuzzer: the seeds, and any input a fuzzing run found to crash (saved

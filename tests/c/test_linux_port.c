@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * test_linux_port.c - the Linux board port without hardware:
  *  - i2c.c against an emulated i2c-dev adapter (orient_i2c_set_ioctl) whose transfers go to the register-level

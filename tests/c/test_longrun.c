@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * test_longrun.c - the estimator over a very long simulated run (issue 7, "Long run").
  *

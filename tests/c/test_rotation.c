@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * test_rotation.c - the rotation core (orient/{vec3,quat,mat3,euler,interp}.h) against the shared vectors
  * (tests/vectors/rotation.txt, oracle: scipy + float64 closed forms), property tests over the regimes named

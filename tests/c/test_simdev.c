@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * test_simdev.c - the simulated devices at register level (sim/devices), through the raw bus: clock,
  * power-on defaults, auto-increment rules, status bits cleared on read, FIFO overflow modes, the low-pass

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * test_trace.c - the strict trace reader (firmware/app/trace.h): well-formed files in every shape the conventions
  * allow, and every malformed case, each with its one-line "FILE:LINE: problem" message.

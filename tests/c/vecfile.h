@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * vecfile.h - reader of the shared test-vector files (tests/vectors/rotation.txt; format in that file's
  * header and in tests/vectors/gen_rotation.py): '#' comment lines, blank lines, and one case per line

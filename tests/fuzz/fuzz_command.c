@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * fuzz_command.c - libFuzzer harness for the device's command parser (firmware/protocol/command.c).
  * The input is a stream of frames as a host would send them; each accepted COMMAND goes to orient_cmd_handle.

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * fuzz_frame.c - libFuzzer harness for the wire protocol's receive side (firmware/protocol: cobs, frame).
  * Properties checked on any byte stream (a violation aborts = a crash for libFuzzer):

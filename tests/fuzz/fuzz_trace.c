@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * fuzz_trace.c - libFuzzer harness for the trace reader (firmware/app/trace.c).
  * Any input must end in a clean end of file or in one error line "NAME:LINE: problem"; every sample handed out

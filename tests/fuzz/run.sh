@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: MIT
 # Build the libFuzzer harnesses (tests/fuzz/fuzz_*.c) with clang -fsanitize=fuzzer,address,undefined and run each
 # for a bounded time. Usage: tests/fuzz/run.sh [SECONDS_PER_TARGET (default 30)] [TARGET...]
 # Seeds are tests/fuzz/corpus/<target>/ (kept small, in git), tokens tests/fuzz/<target>.dict where present; the growing corpus and any crash inputs go to

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """Issue 7, "Bad input everywhere", end to end against the real programs (each run as its own process, the way a
 person runs it): malformed traces, garbage and truncated frames on the serial line, a serial port that disappears
 mid-stream, an I2C device that stops answering, and a full disk while logging. Each must give a clear message (one

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """End to end: the estimator through the built ``orientd --replay`` (CONVENTIONS.md, "Replay contract").
 
 Finds the binary at $ORIENT_BUILD_DIR/orientd (default <repo>/build/orientd) and skips when it is not built.

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """orient.evaluate (BROAD error metrics) against hand-computed cases.
 
 With e = q_est (x) q_truth^-1 (world frame), an error e = qz(a) (x) qx(b) = (ca cb, ca sb, sa sb, sa cb)

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """The ``orient`` command line: every command through ``main(argv)``, against captured streams, a pseudo-terminal
 fed by an encoder (with a simulated device answering commands), pyserial's loop://, and the simulated I2C bus."""
 from __future__ import annotations

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """End to end: the real ``orientd --imu sim`` streams a trace through the simulated IMU, the real driver and the
 estimator into a pseudo-terminal; ``orient log`` reads it through pyserial; the log matches the trace's truth
 within the estimator's bounds, and orientd's exit (the pty closing) ends the log cleanly with a complete file.

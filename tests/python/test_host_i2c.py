@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """``orient probe`` and ``orient record`` against the register-level simulated bus (orient.fakebus)."""
 from __future__ import annotations
 

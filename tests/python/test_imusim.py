@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """imusim: generator statistics match the sensor model, truth matches the gyro, importers, Allan tools and CLI."""
 import io
 import json

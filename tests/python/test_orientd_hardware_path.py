@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """orientd's real-hardware path end to end: `orientd --imu PART --bus /dev/i2c-7` with no GPIO line (timer-paced
 data-ready), through tests/shim/liborient_i2c_shim.so, an LD_PRELOAD library that emulates the i2c-dev adapter
 /dev/i2c-7 over a register-level simulated IMU sampling in real time (see tests/shim/i2c_shim.c).

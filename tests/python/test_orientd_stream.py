@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """orientd streaming end to end: `orientd --imu sim --trace T` (trace rows -> simulated IMU registers -> the real
 driver -> calibration/mounting -> estimator -> frames) read back through a pseudo-terminal, a tty and a pipe.
 

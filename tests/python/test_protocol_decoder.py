@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """orient.protocol against the shared vectors (tests/vectors/protocol/*.txt) and against damaged streams.
 
 The damaged-stream tests build streams with an Encoder, damage them in known ways (flipped bits, truncation,

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """`orientd --replay` on malformed traces: non-zero exit, ONE clear stderr line naming the file and line, no crash.
 
 Drives the built binary ($ORIENT_BUILD_DIR/orientd, default <repo>/build/orientd) the way a user would, so this covers

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """orient.rotation against the shared vectors (tests/vectors/rotation.txt, an independent scipy oracle) and
 property tests over the regimes: identity, tiny (1e-8), near pi, pi, w < 0, gimbal lock, random.
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """orient.trace: the trace file format (CONVENTIONS.md "Trace files") -- round trips and every malformed case."""
 import io
 import math

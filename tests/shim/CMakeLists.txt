@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # LD_PRELOAD i2c-dev emulation for orientd's hardware path (i2c_shim.c; used by
 # tests/python/test_orientd_hardware_path.py). Built only for a native Linux build (see the top-level CMakeLists.txt).
 # The static libraries it links go into a shared object, so they are built position-independent.

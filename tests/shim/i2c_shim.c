@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * i2c_shim.c - an LD_PRELOAD library that makes one i2c-dev adapter (/dev/i2c-7 by default) exist for an unmodified
  * orientd, so that its real-hardware path (firmware/linux/i2c.c, the timer data-ready fallback, run_hw in orientd.c)

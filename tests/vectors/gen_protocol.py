@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: MIT
 """Generate the shared wire-protocol test vectors in tests/vectors/protocol/ (docs/PROTOCOL.md).
 
 An INDEPENDENT oracle: it uses only the standard library (struct, zlib.crc32 and a tiny COBS written here), never

@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: MIT
 """Generate tests/vectors/rotation.txt: shared rotation test vectors for the C core and orient.rotation.
 
 The oracle is scipy.spatial.transform.Rotation (scalar LAST: every crossing of that boundary goes through

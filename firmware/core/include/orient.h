@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* orient.h - umbrella header of the portable Orient core. */
 #ifndef ORIENT_H
 #define ORIENT_H

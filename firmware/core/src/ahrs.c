@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * ahrs.c - the Orient attitude estimator: exponential-map strapdown integration and 6D/9D fusion.
  *

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* error.c - names of the shared error codes (see orient/error.h). */
 #include "orient/error.h"
 

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * euler.c - roll-pitch-yaw (Rz Ry Rx) and Z-X-Z Euler angles (see orient/euler.h).
  *

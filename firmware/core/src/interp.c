@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * interp.c - interpolation of orientations (see orient/interp.h).
  */

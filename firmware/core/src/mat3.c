@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * mat3.c - 3x3 rotation matrices (see orient/mat3.h). m[row][col], v_world = R v_body.
  */

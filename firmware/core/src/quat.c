@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * quat.c - unit quaternions (see orient/quat.h for the conventions).
  *

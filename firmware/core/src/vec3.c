@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* vec3.c - 3-vector arithmetic (see orient/vec3.h). */
 #include <math.h>
 #include "orient/vec3.h"

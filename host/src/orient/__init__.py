@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """Orient host tool: read, log, plot and evaluate IMU orientation from an Orient board.
 
 Submodules, among them (import the one you need; this package imports none of them, so ``import orient`` stays cheap):

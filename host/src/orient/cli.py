@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """The ``orient`` command line: ``orient ports | listen | log | plot | eval | send | probe | record``.
 
 ``main(argv)`` is a plain function (tests call it); data goes to stdout, diagnostics to stderr; the exit code is

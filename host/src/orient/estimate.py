@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """Orientation estimate files and their evaluation against a trace's truth (``orient eval``).
 
 An *estimate file* is CSV with a header row holding at least ``t,qw,qx,qy,qz`` (scalar first, body->world ENU),

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """Orientation error against ground truth, exactly as the BROAD benchmark scores it.
 
 D. Laidig, M. Caruso, A. Cereatti, T. Seel, "BROAD - A Benchmark for Robust Inertial Orientation Estimation",

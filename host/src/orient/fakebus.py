@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """A register-level simulated I2C bus with the interface of smbus2's ``SMBus``, for tests and bring-up without
 hardware. It serves an MPU-9250 (with its AK8963 magnetometer behind the I2C bypass; or as an MPU-6050/6500), an
 LSM6DSO and an ICM-42688-P from a trace

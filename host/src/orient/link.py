@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """Byte transports for the host tool: a serial port, a pyserial URL, a captured file or stdin.
 
 ``open_link(spec)`` takes what a user types after ``--port``:

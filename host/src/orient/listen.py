@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """``orient listen``: show decoded orientation live, with a status line.
 
 On a terminal, one line is refreshed ten times a second (quaternion, roll/pitch/yaw in degrees, frame rate, dropped

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """``orient log``: record what a device sends to a CSV file that is never left half-written.
 
 One row per device timestamp: an ORIENTATION and the SAMPLE of the same instant (same ``timestamp_us``) share a

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """``orient plot``: quaternion components, Euler angles and a 3-D view of the body axes, offline or live.
 
 Offline (``orient plot FILE.csv -o out.png|svg``) reads any estimate file (orient.estimate: an ``orient log``, an

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """``orient probe``: scan an I2C bus and name the IMUs and magnetometers found, by their identification registers.
 
 Identification registers (datasheet, register, value):

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """Orient wire protocol, version 1 (docs/PROTOCOL.md): decoder, encoder and a vectorized bulk decoder.
 
 Frames on the wire are ``COBS(packet) 0x00`` with ``packet = header body crc``; header ``version:u8 type:u8 seq:u16

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """``orient record``: raw samples straight from an I2C IMU (smbus2, no firmware) into a trace file.
 
 Supported parts and what is configured (register values from the datasheets named in orient.fakebus/probe):

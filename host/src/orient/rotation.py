@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """Rotation math, the numpy twin of the firmware core (firmware/core/include/orient/{quat,mat3,euler,interp}.h).
 
 Conventions (../shared/CONVENTIONS.md, binding):

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """``orient send``: send one device command (docs/PROTOCOL.md, COMMAND and REPLY) and print its reply.
 
 Every command gets exactly one REPLY carrying the command's seq (``cmd_seq``); other frames arriving meanwhile

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """A decoding session over a link: read bytes, decode frames, keep rates and counters for a status line."""
 from __future__ import annotations
 

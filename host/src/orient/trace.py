@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """The one Python reader and writer of Orient trace files (../shared/CONVENTIONS.md, "Trace files").
 
 A trace is UTF-8 CSV: ``# key: value`` metadata lines first, one header row, one row per sample. Columns are found

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """imusim: Orient's IMU trace generator with exact ground truth, dataset importers and Allan-deviation tools.
 
     imusim generate SCENARIO --preset PART --rate HZ --duration S [--seed N] -o trace.csv

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """Overlapping Allan deviation and the noise figures read from it (IEEE Std 952-1997, Annex C).
 
 For a rate signal y sampled every tau0 seconds, with theta = cumulative sum of y * tau0, the overlapping Allan

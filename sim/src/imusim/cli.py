@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """The ``imusim`` command line: generate, import, allan, fit, plot. ``main(argv)`` returns the exit status."""
 from __future__ import annotations
 

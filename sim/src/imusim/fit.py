@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """``imusim fit``: a sensor preset whose noise matches a recording at rest.
 
 Per axis, from the Allan curve (imusim.allan): the noise density N (the -1/2 line at tau = 1 s) and the bias

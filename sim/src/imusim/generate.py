@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """Trace generation: a motion (with exact truth) seen through a sensor model, sampled at a rate.
 
 Gyro output model (``gyro_model``):

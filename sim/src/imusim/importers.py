@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """Importers from public IMU datasets into Orient traces (SI units: s, rad/s, m/s², µT; truth body->world ENU).
 
 - BROAD (D. Laidig, M. Caruso, A. Cereatti, T. Seel, "BROAD - A Benchmark for Robust Inertial Orientation

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """Motion scenarios with exact ground truth.
 
 A motion is an orientation written as a product of rotations about fixed axes by scalar angle functions with

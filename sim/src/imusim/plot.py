@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """``imusim plot``: a trace's signals and truth on one figure, for a person to look at (matplotlib, Agg)."""
 from __future__ import annotations
 

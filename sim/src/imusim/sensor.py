@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """Per-axis sensor error model and presets for real parts.
 
 For each triad (gyroscope, accelerometer, magnetometer) the output at sample k is

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * orient/ahrs.h - the Orient attitude estimator (strapdown integration + 6D/9D fusion).
  *

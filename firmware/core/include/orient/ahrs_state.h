@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * orient/ahrs_state.h - settings and state of the Orient attitude estimator (see orient/ahrs.h for the API).
  *

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * orient/config.h - compile-time switches of the Orient core.
  *

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * orient/error.h - error codes shared by every part of the firmware (core, drivers, board port, app).
  * Functions that can fail return int: ORIENT_OK (0) on success, a negative ORIENT_E* code otherwise.

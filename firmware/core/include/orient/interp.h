@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * orient/interp.h - interpolation of orientations (conventions: see orient/types.h).
  */

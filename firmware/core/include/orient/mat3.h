@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * orient/mat3.h - 3x3 rotation matrices. m[row][col]; R acts on column vectors, v_world = R v_body.
  * Conventions: see orient/types.h.

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * orient/quat.h - unit quaternions for rotations.
  *

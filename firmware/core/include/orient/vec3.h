@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* orient/vec3.h - 3-vector arithmetic (conventions: see orient/types.h). */
 #ifndef ORIENT_VEC3_H
 #define ORIENT_VEC3_H

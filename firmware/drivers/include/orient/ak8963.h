@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * ak8963.h - AKM AK8963 3-axis magnetometer (inside the MPU-9250, reached through the MPU's I2C bypass).
  * Source: AK8963 datasheet (AKM, MS1356-E), section 8.3 "Register description" (cited by register name);

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * bus.h - the register bus every Orient driver talks through (style of ST's platform-independent drivers).
  *

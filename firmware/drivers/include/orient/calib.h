@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * calib.h - mounting (sensor frame -> body frame) and per-sensor calibration, as pure functions on
  * orient_imu_sample. Rotation math is the core's (orient/mat3.h, orient/quat.h).

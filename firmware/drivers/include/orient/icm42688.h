@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * icm42688.h - TDK InvenSense ICM-42688-P accelerometer + gyroscope. Source: ICM-42688-P datasheet
  * DS-000347 (rev 1.6): the "Register map" and "User bank 0 register descriptions" sections (cited by

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * imu.h - one interface over every supported IMU part (drivers in this folder).
  *

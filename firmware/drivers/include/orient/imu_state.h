@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * imu_state.h - struct orient_imu: what orient_imu_open decided (immutable afterwards) kept apart from what
  * changes while reading (mutable state). Fixed size, no heap; a caller owns the storage.

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * lis3mdl.h - ST LIS3MDL 3-axis magnetometer (external, beside an LSM6DSO or ICM-42688).
  * Source: LIS3MDL datasheet DS10530 (rev 4), section 7 "Register description" and table 3 (sensitivity).

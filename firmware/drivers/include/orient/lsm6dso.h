@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * lsm6dso.h - ST LSM6DSO accelerometer + gyroscope. Source: LSM6DSO datasheet DS12140 (rev 2), section 9
  * "Register description" (cited by register name and address) and tables 2-4 (sensitivities). Output and

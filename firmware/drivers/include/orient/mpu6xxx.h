@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * mpu6xxx.h - InvenSense MPU-6050 / MPU-6500 / MPU-9250 (accelerometer + gyroscope; the MPU-9250's AK8963
  * magnetometer is ak8963.h, reached through the I2C bypass).

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * qmc5883l.h - QST QMC5883L 3-axis magnetometer (external). Source: QMC5883L datasheet rev 1.0 (QST,
  * 2016): its register map and the control / status register descriptions.

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * cobs.h - Consistent Overhead Byte Stuffing (Cheshire & Baker, IEEE/ACM Trans. Networking 7(2), 1999).
  *

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * command.h - the device side of COMMAND/REPLY (docs/PROTOCOL.md, "COMMAND (0x10) and REPLY (0x11)").
  *

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * crc32.h - CRC-32 (IEEE 802.3 / zlib: reflected, polynomial 0xEDB88320, init and final xor 0xFFFFFFFF).
  * orient_crc32(0, data, n) == zlib.crc32(data); pass a previous result as crc to continue over more data.

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * frame.h - Orient wire protocol v1 messages: packet encode, packet parse and an incremental stream decoder
  * (docs/PROTOCOL.md is the specification; tests/vectors/protocol/ holds the shared test vectors).

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * clock.h - monotonic time for the board port (CLOCK_MONOTONIC: never steps, unaffected by NTP/date changes).
  */

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * gpio.h - the IMU's data-ready signal: GPIO edge events with kernel timestamps (libgpiod), or a timer at the
  * sample rate when no GPIO line is configured.

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * i2c.h - an orient_bus over Linux i2c-dev (/dev/i2c-N; Documentation/i2c/dev-interface.rst).
  *

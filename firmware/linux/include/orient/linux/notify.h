@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * notify.h - the systemd notification protocol (sd_notify(3)) without libsystemd: a datagram to $NOTIFY_SOCKET.
  * orientd sends READY=1 once streaming starts, WATCHDOG=1 from its main loop (every half of $WATCHDOG_USEC, only

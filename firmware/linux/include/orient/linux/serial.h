@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * serial.h - the output port of orientd: a serial tty in raw mode (termios), stdout/stdin ("-"), or a
  * pseudo-terminal it creates ("pty"), with non-blocking writes through a ring buffer that holds only whole frames.
