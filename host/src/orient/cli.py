@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: MIT
-"""The ``orient`` command line: ``orient ports | listen | log | plot | eval | send | probe | record``.
+"""The ``orient`` command line: ``orient ports | listen | log | convert | plot | eval | send | probe | record``.
 
 ``main(argv)`` is a plain function (tests call it); data goes to stdout, diagnostics to stderr; the exit code is
 returned. Where a command reads frames, ``--port`` takes a serial device, a pyserial URL (``loop://``,
@@ -67,6 +67,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--duration", type=_positive, help="stop after S seconds")
     p.add_argument("--count", type=_count, help="stop after N rows")
     p.add_argument("--quiet", "-q", action="store_true", help="no status line")
+
+    p = sub.add_parser("convert", help="a log as MCAP or a ROS 2 bag",
+                       description="Convert an orient log (or orientd --replay output) to MCAP (Foxglove, "
+                                   "PlotJuggler) or a ROS 2 bag (sensor_msgs/Imu, MagneticField). See "
+                                   "docs/BRIDGES.md for topics, frames and covariances.")
+    p.add_argument("log", help="orient log CSV or orientd --replay output")
+    p.add_argument("-o", "--output", required=True, help="out.mcap, or a new folder for --format ros2")
+    p.add_argument("--format", choices=("mcap", "ros2"), help="default: from the output's suffix (.mcap)")
+    p.add_argument("--world-frame", default="world", help="world (ENU) frame id (default world)")
+    p.add_argument("--frame-id", default="imu_link", help="body frame id (default imu_link)")
 
     p = sub.add_parser("plot", help="plot live or from a file",
                        description="Quaternion components, Euler angles and a 3-D view of the body axes. "
@@ -191,6 +201,10 @@ def _run(args) -> int:
         from orient.estimate import run_eval
 
         return run_eval(args.estimate, args.trace, args.output, args.align, args.tol, args.offset)
+    if cmd == "convert":
+        from orient.convert import run_convert
+
+        return run_convert(args.log, args.output, args.format, args.world_frame, args.frame_id)
     if cmd == "plot":
         size = _size(args.size)
         if args.file and args.port:
