@@ -16,7 +16,8 @@ class CliError(Exception):
 def _cmd_import(args: argparse.Namespace) -> int:
     from imusim.importers import import_file
 
-    trace = import_file(args.kind, args.file)
+    opts = {"platform": args.platform, "standardised": args.standardised} if args.kind == "sensorlogger" else {}
+    trace = import_file(args.kind, args.file, **opts)
     trace = _segment(trace, args, args.file)
     _write(args.output, trace, exact=args.exact)
     print(f"imusim: wrote {len(trace)} samples to {_where(args.output)}", file=sys.stderr)
@@ -184,9 +185,14 @@ def build_parser() -> argparse.ArgumentParser:
 
     pi = sub.add_parser("import", help="convert a public dataset file into a trace CSV",
                         description="Convert a dataset file into a trace: broad (.hdf5, with truth), fusion "
-                                    "(x-io Fusion CSV, deg/s and g converted to SI), vqf (VQF .npz).")
-    pi.add_argument("kind", choices=["broad", "fusion", "vqf"], help="dataset format")
-    pi.add_argument("file", help="dataset file")
+                                    "(x-io Fusion CSV, deg/s and g converted to SI), vqf (VQF .npz), "
+                                    "sensorlogger (a Sensor Logger phone recording: folder or zip export).")
+    pi.add_argument("kind", choices=["broad", "fusion", "vqf", "sensorlogger"], help="dataset format")
+    pi.add_argument("file", help="dataset file (sensorlogger: the recording's folder or zip)")
+    pi.add_argument("--platform", choices=["ios", "android"],
+                    help="sensorlogger: the phone's platform where metadata.csv does not say it")
+    pi.add_argument("--standardised", action="store_true",
+                    help="sensorlogger, iOS: recorded with 'Standardise Units & Frames' on (Android signs)")
     pi.add_argument("-o", "--output", required=True, help="trace CSV to write ('-' = stdout)")
     pi.add_argument("--exact", action="store_true", help="write every value round-trip exact (default 9 digits)")
     pi.add_argument("--start", type=float, metavar="S", help="keep samples with t >= S (s)")

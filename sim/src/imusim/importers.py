@@ -144,13 +144,21 @@ def import_vqf_npz(npz_path: PathLike) -> Trace:
                                  "no truth", "rate_hz": repr(rate)})
 
 
-IMPORTERS = {"broad": import_broad, "fusion": import_fusion_csv, "vqf": import_vqf_npz}
+def import_sensorlogger(path: PathLike, **options) -> Trace:
+    """A Sensor Logger phone recording (folder or zip export): see imusim.sensorlogger."""
+    from imusim.sensorlogger import import_sensorlogger as _import
+
+    return _import(path, **options)
 
 
-def import_file(kind: str, path: PathLike) -> Trace:
-    """Import ``path`` with the importer named ``kind`` (one of :data:`IMPORTERS`)."""
+IMPORTERS = {"broad": import_broad, "fusion": import_fusion_csv, "vqf": import_vqf_npz,
+             "sensorlogger": import_sensorlogger}
+
+
+def import_file(kind: str, path: PathLike, **options) -> Trace:
+    """Import ``path`` with the importer named ``kind`` (one of :data:`IMPORTERS`); ``options`` go to it."""
     try:
         fn = IMPORTERS[kind]
     except KeyError:
         raise DatasetError(f"unknown dataset kind {kind!r}; known: {', '.join(IMPORTERS)}") from None
-    return fn(path)
+    return fn(path, **options)
