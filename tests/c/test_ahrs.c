@@ -473,9 +473,9 @@ static void test_hard_iron(void)
             if (err > worst_late) worst_late = err;
         }
     }
-    orient_vec3 d = orient_vec3_sub(e.hi, hard);
-    CHECK_MSG(orient_vec3_norm(d) < ORIENT_R(1.0), "hard iron estimate (%g, %g, %g), true (-8, 0, 15)", (double)e.hi.x,
-              (double)e.hi.y, (double)e.hi.z);
+    orient_vec3 d = orient_vec3_sub(e.hi.b, hard);
+    CHECK_MSG(orient_vec3_norm(d) < ORIENT_R(1.0), "hard iron estimate (%g, %g, %g), true (-8, 0, 15)", (double)e.hi.b.x,
+              (double)e.hi.b.y, (double)e.hi.b.z);
     CHECK_MSG(worst_late < 2.0, "heading error with a hard iron, after 90 s: %g deg", worst_late);
 }
 

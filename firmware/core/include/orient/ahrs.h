@@ -16,6 +16,10 @@
 #include <stdint.h>
 #include "orient/types.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 typedef enum {
     ORIENT_MODE_GYRO = 0, /* integrate the gyroscope only */
     ORIENT_MODE_6D = 1,   /* gyroscope + accelerometer */
@@ -63,5 +67,9 @@ void orient_ahrs_gyro_correction(const orient_ahrs *ahrs, orient_real m[9]);
 /* Standard deviations (rad) of the inclination and heading errors of the current estimate. */
 void orient_ahrs_uncertainty(const orient_ahrs *ahrs, orient_real *incl_std, orient_real *heading_std);
 uint32_t orient_ahrs_flags(const orient_ahrs *ahrs);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

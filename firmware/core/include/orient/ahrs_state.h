@@ -24,6 +24,10 @@
 #include <stdint.h>
 #include "orient/types.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 typedef enum {
     ORIENT_INTEGRATOR_EULER = 0,     /* first order: q + q (x) (0, w dt)/2, renormalized (for comparison) */
     ORIENT_INTEGRATOR_EXP = 1,       /* exponential map, exact for a constant rate over the interval */
@@ -100,57 +104,90 @@ typedef struct {
 #define ORIENT_AHRS_REST_SNAPS 4 /* 4 x rest_min_t (0.5 s) = 2 s of rest are undone when rest ends */
 #endif
 
+/* Each part of the estimator (one source file each, firmware/core/src/ahrs_*.c) keeps its own state struct; the
+ * estimator's one fixed-size state nests them. */
+
+/* ahrs_strapdown.c: gyro integration into frame I */
+typedef struct {
+    orient_quat g;             /* body -> frame I */
+    orient_vec3 prev_dtheta;   /* previous rotation increment (coning correction) */
+    orient_vec3 last_w;        /* latest corrected rate (latency prediction, hard iron, scale loop) */
+} orient_ahrs_strapdown_state;
+
+/* ahrs_rest.c: rest detection */
+typedef struct {
+    orient_vec3 gyr_lp, acc_lp; /* low-passed gyro and accelerometer */
+    orient_real t;              /* s still so far */
+    orient_vec3 acc_ref;        /* filtered accelerometer when the current stillness began */
+    bool init, rest;
+} orient_ahrs_rest_state;
+
+/* ahrs_incl.c: inclination (accelerometer low-passed in frame I) */
+typedef struct {
+    orient_quat a;             /* frame I -> 6D earth frame (rotation about horizontal axes) */
+    orient_vec3 lp1, lp;       /* accelerometer in frame I, first and second low-pass stage */
+    orient_real n;             /* samples filtered so far (1/n gain for a fast start), capped */
+    orient_real var;           /* rad^2, inclination error variance (uncertainty output) */
+} orient_ahrs_incl_state;
+
+/* ahrs_bias.c: gyro bias (at rest and in motion), scale-factor and cross-axis correction */
+typedef struct {
+    orient_vec3 b;             /* rad/s, the bias estimate */
+    orient_real gm[9];         /* gyro correction matrix (row-major): the rate used is u + M u, u = gyr - bias */
+    orient_real p[6];          /* rad^2/s^2, covariance of the bias estimate, packed symmetric: 00 01 02 11 12 22 */
+    /* in-motion loop: low-passed rows x, y of R and R b_est (two stages), summed corrections; then the scale
+     * loop's regressors: rows x, y of R (x) w (R_ia w_b for a = 0..2, b = 0..2) and R M w */
+    orient_real lp1[28], lp[28];
+    orient_real c[2], dt;      /* corrections and time summed over the decimation interval */
+    orient_real var;           /* low-passed squared disagreement */
+    int count;
+    bool init;
+    orient_vec3 snap[ORIENT_AHRS_REST_SNAPS]; /* bias every rest_min_t at rest; the oldest is restored when rest
+                                                * ends (rest that was a slow start of motion) */
+    orient_real snap_t;
+} orient_ahrs_bias_state;
+
+/* ahrs_heading.c: heading correction and magnetic disturbance detection */
+typedef struct {
+    orient_quat h;             /* 6D earth -> 9D earth (rotation about +z) */
+    orient_real n;             /* samples used for the heading (1/n gain at start), capped */
+    orient_real ref_norm, ref_dip;
+    orient_real cand_norm, cand_dip, cand_t;
+    orient_real undisturbed_t, reject_t;
+    double t_last;             /* time of the last magnetometer sample used */
+    orient_real var;           /* rad^2, heading error variance (uncertainty output) */
+    bool dist, have_ref, warm_done;
+} orient_ahrs_heading_state;
+
+/* ahrs_hardiron.c: normal equations of p2 - p1 = (R2 - R1) b + (u2 - u1) delay over sample pairs in frame I */
+typedef struct {
+    orient_vec3 b;             /* uT, the estimate applied (subtracted from the magnetometer) */
+    orient_real delay;         /* s; estimated delay of the magnetometer against the gyro (by-product) */
+    orient_real A[10];         /* packed symmetric 4x4 */
+    orient_real y[4];
+    orient_vec3 ref_p, ref_u;  /* reference sample: field and delay term in frame I, rotation g */
+    orient_quat ref_g;
+    double ref_t;
+    bool have_ref;
+} orient_ahrs_hardiron_state;
+
 typedef struct {
     orient_ahrs_settings s;
     int mode;                  /* orient_mode */
     uint32_t flags;
     double t_last;
     bool have_t;
-    orient_vec3 last_w;        /* latest bias-corrected rate (for the latency prediction) */
     bool initialized;
-    /* the three rotations (see the top of this file) */
-    orient_quat g, a, h;
-    orient_vec3 prev_dtheta;   /* previous rotation increment (coning correction) */
-    /* accelerometer in frame I, low-pass filtered */
-    orient_vec3 acc_lp1, acc_lp; /* first and second stage */
-    /* in-motion bias: low-passed rows x, y of R and R b_est (two stages), summed corrections; then the scale
-     * loop's regressors: rows x, y of R (x) w (R_ia w_b for a = 0..2, b = 0..2) and R M w */
-    orient_real bm_lp1[28], bm_lp[28];
-    orient_real bm_c[2], bm_dt;
-    orient_real bm_var;        /* low-passed squared disagreement */
-    int bm_count;
-    bool bm_init;
-    orient_real acc_n;         /* number of samples filtered so far (1/n gain for a fast start), capped */
-    /* rest detection */
-    orient_vec3 rest_gyr_lp, rest_acc_lp;
-    orient_real rest_t;
-    bool rest_init, rest;
-    orient_vec3 rest_snap[ORIENT_AHRS_REST_SNAPS]; /* bias every rest_min_t at rest; the oldest is restored when
-                                                    * rest ends (rest that was a slow start of motion) */
-    orient_real rest_snap_t;
-    orient_vec3 rest_acc_ref;  /* filtered accelerometer when the current stillness began */
-    /* bias */
-    orient_vec3 bias;
-    orient_real gm[9];         /* gyro correction matrix (row-major): the rate used is u + M u, u = gyr - bias */
-    orient_real bias_p[6];     /* rad^2/s^2, covariance of the bias estimate, packed symmetric: 00 01 02 11 12 22 */
-    /* magnetometer */
-    orient_real mag_n;         /* samples used for the heading (1/n gain at start), capped */
-    orient_real mag_ref_norm, mag_ref_dip;
-    orient_real mag_cand_norm, mag_cand_dip, mag_cand_t;
-    orient_real mag_undisturbed_t, mag_reject_t;
-    bool mag_dist, mag_have_ref, mag_warm_done;
-    double mag_t_last;         /* time of the last magnetometer sample */
-    /* hard iron: normal equations of p2 - p1 = (R2 - R1) b + (u2 - u1) delay over sample pairs in frame I */
-    orient_vec3 hi;            /* the estimate applied (uT), subtracted from the magnetometer */
-    orient_real hi_delay;      /* s; estimated delay of the magnetometer against the gyro (by-product) */
-    orient_real hi_A[10];      /* packed symmetric 4x4 */
-    orient_real hi_y[4];
-    orient_vec3 hi_ref_p, hi_ref_u; /* reference sample: field and delay term in frame I, rotation g */
-    orient_quat hi_ref_g;
-    double hi_ref_t;
-    bool hi_have_ref;
-    /* uncertainty (variances, rad^2) */
-    orient_real var_incl, var_head;
+    orient_ahrs_strapdown_state sd;
+    orient_ahrs_rest_state rest;
+    orient_ahrs_incl_state incl;
+    orient_ahrs_bias_state bias;
+    orient_ahrs_heading_state head;
+    orient_ahrs_hardiron_state hi;
 } orient_ahrs;
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

@@ -1,0 +1,145 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * ahrs_hardiron.c - online hard-iron estimation: a magnetized part that turns with the sensor adds a constant
+ * body-frame vector to the magnetometer. Estimated from gyro-aided pairs of samples (below); the estimate is
+ * subtracted from the magnetometer before the heading part sees it.
+ */
+#include "ahrs_internal.h"
+#include "orient/quat.h"
+#include "orient/vec3.h"
+
+void ahrs_hardiron_init(orient_ahrs *e)
+{
+    orient_ahrs_hardiron_state *hi = &e->hi;
+    hi->b = orient_vec3_make(0, 0, 0);
+    for (int i = 0; i < 10; i++) {
+        hi->A[i] = 0;
+    }
+    for (int i = 0; i < 4; i++) {
+        hi->y[i] = 0;
+    }
+    hi->ref_u = orient_vec3_make(0, 0, 0);
+    hi->delay = 0;
+    hi->ref_p = orient_vec3_make(0, 0, 0);
+    hi->ref_g = orient_quat_identity();
+    hi->ref_t = 0.0;
+    hi->have_ref = false;
+}
+
+/*
+ * Online hard-iron estimation aided by the gyroscope. With m = R^T m_w + b (b fixed in the body) and g the
+ * gyro-only rotation into the almost-inertial frame I, p = g m = c + R_g b with c constant, so two samples give
+ * p2 - p1 = (R2 - R1) b: three linear equations in b that need no knowledge of heading, and in which any
+ * homogeneous field (even a disturbed one that stays put) cancels. The normal equations are accumulated with
+ * exponential forgetting, one pair every hi_pair_t, and solved when the rotation has excited all axes.
+ * (Same principle as Troni & Whitcomb 2019, "Field sensor bias calibration with angular-rate sensors",
+ * doi:10.1109/TCST.2018.2810811, in a windowed least-squares form.)
+ */
+void ahrs_hardiron_update(orient_ahrs *e, orient_vec3 mag, double t)
+{
+    const orient_ahrs_settings *s = &e->s;
+    orient_ahrs_hardiron_state *hi = &e->hi;
+    orient_vec3 p = orient_quat_rotate(e->sd.g, mag);
+    /* u: what a delay of the magnetometer against the gyro adds to p per second of delay; m(t - tau) ~
+     * m + tau w x m, so the delay joins b as a fourth unknown and cannot masquerade as a hard iron */
+    orient_vec3 u = orient_quat_rotate(e->sd.g, orient_vec3_cross(e->sd.last_w, mag));
+    if (!hi->have_ref) {
+        hi->ref_p = p;
+        hi->ref_u = u;
+        hi->ref_g = e->sd.g;
+        hi->ref_t = t;
+        hi->have_ref = true;
+        return;
+    }
+    orient_real span = (orient_real)(t - hi->ref_t);
+    if (span < s->hi_pair_t) {
+        return;
+    }
+    orient_real r1[9], d[9];
+    ahrs_quat_to_mat(hi->ref_g, r1);
+    ahrs_quat_to_mat(e->sd.g, d);
+    for (int i = 0; i < 9; i++) {
+        d[i] -= r1[i];
+    }
+    orient_vec3 dp = orient_vec3_sub(p, hi->ref_p), du = orient_vec3_sub(u, hi->ref_u);
+    hi->ref_p = p;
+    hi->ref_u = u;
+    hi->ref_g = e->sd.g;
+    hi->ref_t = t;
+    if (span > ORIENT_R(4.0) * s->hi_pair_t) {
+        return; /* too long apart (gap, missing magnetometer): frame I may have drifted */
+    }
+    orient_real lam = ORIENT_R(1.0) - ahrs_gain(span, s->tau_hi);
+    /* unknowns x = (delay, bx, by, bz); row j of the model: dp_j = du_j delay + D_j b */
+    const orient_real dpv[3] = {dp.x, dp.y, dp.z}, duv[3] = {du.x, du.y, du.z};
+    orient_real *A = hi->A; /* packed symmetric 4x4, row-major upper triangle: 00 01 02 03 11 12 13 22 23 33 */
+    orient_real *y = hi->y;
+    for (int i = 0; i < 10; i++) {
+        A[i] *= lam;
+    }
+    for (int i = 0; i < 4; i++) {
+        y[i] *= lam;
+    }
+    for (int j = 0; j < 3; j++) {
+        const orient_real r[4] = {duv[j], d[3 * j], d[3 * j + 1], d[3 * j + 2]};
+        int k = 0;
+        for (int m = 0; m < 4; m++) {
+            for (int n = m; n < 4; n++) {
+                A[k++] += r[m] * r[n];
+            }
+            y[m] += r[m] * dpv[j];
+        }
+    }
+    /* Cholesky solve; each b pivot must show enough rotation about every axis (excitation) */
+    orient_real L[4][4], z[4];
+    int k = 0;
+    for (int m = 0; m < 4; m++) {
+        for (int n = m; n < 4; n++) {
+            L[n][m] = A[k++];
+        }
+    }
+    for (int m = 0; m < 4; m++) {
+        for (int q = 0; q < m; q++) {
+            L[m][m] -= L[m][q] * L[m][q];
+        }
+        if (!(L[m][m] > (m == 0 ? ORIENT_EPSILON : s->hi_min_info))) {
+            return;
+        }
+        L[m][m] = orient_sqrt(L[m][m]);
+        for (int n = m + 1; n < 4; n++) {
+            for (int q = 0; q < m; q++) {
+                L[n][m] -= L[n][q] * L[m][q];
+            }
+            L[n][m] /= L[m][m];
+        }
+    }
+    for (int m = 0; m < 4; m++) {
+        z[m] = y[m];
+        for (int q = 0; q < m; q++) {
+            z[m] -= L[m][q] * z[q];
+        }
+        z[m] /= L[m][m];
+    }
+    for (int m = 3; m >= 0; m--) {
+        for (int q = m + 1; q < 4; q++) {
+            z[m] -= L[q][m] * z[q];
+        }
+        z[m] /= L[m][m];
+    }
+    orient_vec3 bb = orient_vec3_make(z[1], z[2], z[3]);
+    orient_real nb = orient_vec3_norm(bb);
+    if (nb <= s->hi_max) {
+        orient_vec3 applied = nb >= s->hi_min ? bb : orient_vec3_make(0, 0, 0);
+        if (orient_vec3_norm(orient_vec3_sub(applied, hi->b)) > s->hi_min) {
+            /* the corrected field's norm and dip change: learn the reference again (from the next stable field) */
+            ahrs_heading_forget_ref(e);
+            /* and the heading, which was referenced to the uncorrected field: average it afresh (fast start)
+             * when the change is large enough to have turned it by degrees */
+            if (orient_vec3_norm(orient_vec3_sub(applied, hi->b)) > s->hi_restart) {
+                ahrs_heading_restart(e);
+            }
+        }
+        hi->b = applied;
+        hi->delay = z[0];
+    }
+}

@@ -1,0 +1,72 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * ahrs_incl.c - inclination: the accelerometer is low-pass filtered in frame I (two first-order stages), where
+ * gravity is constant and non-gravity accelerations average out (velocity stays bounded); the rotation a is then
+ * set so that the filtered vector points up. Each correction also feeds the in-motion bias loop (ahrs_bias.c).
+ */
+#include "ahrs_internal.h"
+#include "orient/quat.h"
+#include "orient/vec3.h"
+
+void ahrs_incl_reset(orient_ahrs *e)
+{
+    orient_ahrs_incl_state *in = &e->incl;
+    in->a = orient_quat_identity();
+    in->lp = orient_vec3_make(0, 0, 0);
+    in->lp1 = orient_vec3_make(0, 0, 0);
+    in->n = 0;
+    in->var = ORIENT_R(1.0);
+}
+
+void ahrs_incl_update(orient_ahrs *e, orient_vec3 acc, orient_real dt)
+{
+    const orient_ahrs_settings *s = &e->s;
+    orient_ahrs_incl_state *in = &e->incl;
+    orient_real n = orient_vec3_norm(acc);
+    if (!(n > ORIENT_R(0.0)) || (in->n > 0 && orient_fabs(n - s->gravity) > s->acc_reject)) {
+        e->flags |= ORIENT_AHRS_ACC_REJECTED;
+        return;
+    }
+    /* low-pass in frame I; 1/n gain until tau_acc worth of samples have been averaged (fast start) */
+    orient_vec3 ai = orient_quat_rotate(e->sd.g, acc);
+    /* At rest a body-fixed accelerometer offset tilts the average by itself, while in motion frame I turns it
+     * around and the average cancels it; the gyro at rest (bias from the rest estimator) hardly drifts. So at rest
+     * the tilt found in motion is kept longer (velocity is zero at rest, so switching the time constant there does
+     * not spoil the cancellation of translation). BROAD 6D mean, with tau_bias_motion 4: 0.522 -> 0.520 deg (also
+     * with the output shifted over the dataset's lag: 0.389 -> 0.384); a shorter time constant at rest is worse. */
+    orient_real tau = e->rest.rest && s->tau_acc_rest > s->tau_acc ? s->tau_acc_rest : s->tau_acc;
+    orient_real k = ahrs_gain(dt, tau);
+    in->n += ORIENT_R(1.0);
+    bool warm = k >= ORIENT_R(1.0) / in->n;
+    if (!warm) {
+        k = ORIENT_R(1.0) / in->n;
+    } else {
+        in->n = ORIENT_R(1.0) / k; /* cap: the warm-up is over */
+    }
+    /* two cascaded first-order stages (critically damped second order): a single stage passes v/tau of the
+     * velocity change straight through, the cascade's impulse response starts at zero so translation cancels */
+    in->lp1 = orient_vec3_add(in->lp1, orient_vec3_scale(orient_vec3_sub(ai, in->lp1), k));
+    in->lp = orient_vec3_add(in->lp, orient_vec3_scale(orient_vec3_sub(in->lp1, in->lp), k));
+
+    /* rotate a so that the filtered gravity points up: shortest rotation v -> (0, 0, 1) */
+    orient_vec3 v = orient_vec3_normalize(orient_quat_rotate(in->a, in->lp));
+    orient_quat c;
+    orient_real cw2 = (v.z + ORIENT_R(1.0)) / 2;
+    if (cw2 > ORIENT_EPSILON) {
+        orient_real cw = orient_sqrt(cw2);
+        orient_real f = ORIENT_R(0.5) / cw;
+        c = orient_quat_make(cw, v.y * f, -v.x * f, 0);
+    } else {
+        c = orient_quat_make(0, 1, 0, 0); /* upside down: any horizontal axis */
+    }
+    in->a = orient_quat_normalize(orient_quat_mul(c, in->a));
+
+    if (s->tau_bias_motion > ORIENT_R(0.0) && warm) {
+        ahrs_bias_motion_update(e, c, dt);
+    }
+    /* inclination variance: the filtered direction's noise plus what the gyro adds meanwhile */
+    in->var += k * (s->acc_dir_noise * s->acc_dir_noise - in->var);
+    if (!e->initialized && e->mode == ORIENT_MODE_6D) {
+        e->initialized = true;
+    }
+}

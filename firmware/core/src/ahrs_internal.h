@@ -1,0 +1,75 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * ahrs_internal.h - how the parts of the Orient estimator call each other (private to firmware/core/src/ahrs*.c).
+ *
+ * One file per concern, each owning one nested state struct of orient_ahrs (orient/ahrs_state.h):
+ *   ahrs.c            public API, the per-sample sequence, outputs
+ *   ahrs_strapdown.c  gyro integration into frame I (e->sd)
+ *   ahrs_rest.c       rest detection (e->rest)
+ *   ahrs_incl.c       inclination from the accelerometer low-passed in frame I (e->incl)
+ *   ahrs_bias.c       gyro bias at rest and in motion, scale-factor/cross-axis correction (e->bias)
+ *   ahrs_heading.c    heading from the magnetometer, magnetic disturbance detection (e->head)
+ *   ahrs_hardiron.c   online hard-iron estimation (e->hi)
+ * Every function takes the whole estimator (parts read each other's outputs, e.g. the heading needs the
+ * inclination) but writes only its own part's state, except where its comment says otherwise.
+ */
+#ifndef ORIENT_AHRS_INTERNAL_H
+#define ORIENT_AHRS_INTERNAL_H
+
+#include <math.h>
+#include <stddef.h>
+
+#include "orient/ahrs.h"
+
+/* first-order low-pass gain for a step dt and time constant tau (1 for tau 0): valid for any dt */
+static inline orient_real ahrs_gain(orient_real dt, orient_real tau)
+{
+    return tau > ORIENT_R(0.0) ? dt / (tau + dt) : ORIENT_R(1.0);
+}
+
+static inline orient_real ahrs_clamp(orient_real x, orient_real lim)
+{
+    return x > lim ? lim : (x < -lim ? -lim : x);
+}
+
+/* rotation matrix (row-major) of a unit quaternion */
+void ahrs_quat_to_mat(orient_quat q, orient_real m[9]);
+
+/* strapdown */
+void ahrs_strapdown_reset(orient_ahrs *e);
+orient_vec3 ahrs_strapdown_rate(const orient_ahrs *e, orient_vec3 gyr); /* bias and M corrected */
+void ahrs_strapdown_integrate(orient_ahrs *e, orient_vec3 w, orient_real dt);
+
+/* rest detection; also drives the bias part's rest estimator (ahrs_bias_rest_*) */
+void ahrs_rest_init(orient_ahrs *e);
+void ahrs_rest_update(orient_ahrs *e, orient_vec3 gyr, const orient_vec3 *acc, orient_real dt);
+
+/* inclination */
+void ahrs_incl_reset(orient_ahrs *e);
+void ahrs_incl_update(orient_ahrs *e, orient_vec3 acc, orient_real dt);
+
+/* bias */
+void ahrs_bias_init(orient_ahrs *e);
+void ahrs_bias_reset_motion(orient_ahrs *e); /* forget the in-motion loop's filter state (new orientation) */
+orient_real ahrs_bias_var_mean(const orient_ahrs *e);
+void ahrs_bias_rest_begin(orient_ahrs *e);
+void ahrs_bias_rest_tick(orient_ahrs *e, orient_real dt);
+void ahrs_bias_rest_end(orient_ahrs *e);
+void ahrs_bias_rest_update(orient_ahrs *e, orient_vec3 gyr_lp, orient_real dt);
+/* c: the inclination correction just applied (rotation from the old to the new frame, quaternion) */
+void ahrs_bias_motion_update(orient_ahrs *e, orient_quat c, orient_real dt);
+/* feed a world-frame correction c_world of the orientation q (applied over dt) back into the bias, time constant tau */
+void ahrs_bias_feedback(orient_ahrs *e, orient_quat q, orient_vec3 c_world, orient_real dt, orient_real tau);
+
+/* heading */
+void ahrs_heading_init(orient_ahrs *e);
+void ahrs_heading_reset(orient_ahrs *e);
+void ahrs_heading_update(orient_ahrs *e, orient_vec3 mag, double t, orient_real dt_gyr);
+void ahrs_heading_forget_ref(orient_ahrs *e); /* the field changed (hard iron): learn the reference again */
+void ahrs_heading_restart(orient_ahrs *e);    /* average the heading afresh (fast start) */
+
+/* hard iron: updates the estimate from this sample (raw field) */
+void ahrs_hardiron_init(orient_ahrs *e);
+void ahrs_hardiron_update(orient_ahrs *e, orient_vec3 mag, double t);
+
+#endif
