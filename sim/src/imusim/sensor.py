@@ -126,8 +126,31 @@ def _mpu9250_calibrated() -> Dict[str, Any]:
     return p
 
 
+def _phone() -> Dict[str, Any]:
+    """A phone-class IMU as an app reads it (cf. the Inria smartphone trials, ../shared/datasets/inria): the raw,
+    uncalibrated gyro with a turn-on bias of several deg/s, an accelerometer and magnetometer already calibrated by
+    the phone (accelerometer bias and hard/soft iron removed: no filter can tell them from the truth), the
+    magnetometer at 50 Hz."""
+    return {
+        "name": "phone",
+        "source": ("Bosch BST-BMI160-DS000 rev 0.9 (a common phone IMU) Table 1: gyro +-2000 dps (16.4 LSB/dps), "
+                   "output noise 0.007 dps/rtHz, sensitivity tolerance +-1% (assumed with cross-axis), accel +-8 g "
+                   "(4096 LSB/g), noise 180 ug/rtHz. The turn-on gyro bias (+-5 dps) follows the several deg/s the "
+                   "Inria phones show uncalibrated (BMI160 ZRO: +-3 dps); the magnetometer (a phone's AK09911-"
+                   "class part: 0.6 uT/LSB) is taken calibrated, 0.5 uT RMS noise, 50 Hz. Bias random walk assumed."),
+        "gyro": {"full_scale": 32768.0 * DEG / 16.4, "lsb": DEG / 16.4, "noise_density": 0.007 * DEG,
+                 "bias_tol": 5.0 * DEG, "bias_rw": 2e-5, "scale_tol": 0.01, "cross_axis_tol": 0.01},
+        "accel": {"full_scale": 8.0 * STANDARD_GRAVITY, "lsb": 8.0 * STANDARD_GRAVITY / 32768.0,
+                  "noise_density": 180.0 * UG, "bias": [0.0, 0.0, 0.0], "bias_rw": 1e-4, "scale": [0.0, 0.0, 0.0],
+                  "misalignment": np.eye(3).tolist()},
+        "mag": {"full_scale": 4912.0, "lsb": 0.6, "noise_rms": 0.5, "rate_hz": 50.0, "hard_iron": [0.0, 0.0, 0.0],
+                "soft_iron": np.eye(3).tolist()},
+        "timing": {"jitter_s": 0.0, "drop_prob": 0.0},
+    }
+
+
 PRESETS = {"mpu9250": _mpu9250, "mpu9250-calibrated": _mpu9250_calibrated, "lsm6dso": _lsm6dso_lis3mdl,
-           "noise_free": noise_free_preset}
+           "noise_free": noise_free_preset, "phone": _phone}
 # The LSM6DSO preset's magnetometer is a LIS3MDL (the external magnetometer of the simulated LSM6DSO device).
 PRESETS["lsm6dso+lis3mdl"] = _lsm6dso_lis3mdl
 
@@ -138,6 +161,7 @@ _SUMMARY = {
     "lsm6dso": "ST LSM6DSO +-2000 dps, +-8 g (DS12140) with a LIS3MDL magnetometer at 80 Hz (DocID024204)",
     "lsm6dso+lis3mdl": "the same as lsm6dso",
     "noise_free": "an ideal sensor: no noise, bias, scale, axis errors, quantization or saturation",
+    "phone": "a phone-class IMU (BMI160-like): raw gyro with a turn-on bias up to 5 dps, calibrated mag at 50 Hz",
 }
 
 
