@@ -39,7 +39,7 @@ static const param params[] = {
     R_(mag_period, 0, 1e3), R_(tau_hi, 0, 1e6), R_(hi_pair_t, 1e-6, 1e3), R_(hi_min_info, 0, 1e6),
     R_(hi_max, 0, 1e6), R_(hi_min, 0, 1e6), R_(hi_restart, 0, 1e6),
     {"mag_delay_comp", P_BOOL, offsetof(orient_ahrs_settings, mag_delay_comp), 0, 1},
-    R_(gyr_noise, 0, 10), R_(acc_dir_noise, 0, 10), R_(mag_dir_noise, 0, 10),
+    R_(gyr_max, 1e-3, 1e6), R_(gyr_noise, 0, 10), R_(acc_dir_noise, 0, 10), R_(mag_dir_noise, 0, 10),
 };
 
 int orientd_ahrs_param_set(orient_ahrs_settings *s, const char *assignment, char *err, size_t errlen)

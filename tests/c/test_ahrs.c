@@ -112,11 +112,10 @@ static void test_bad_input(void)
     orient_ahrs saved = e;
     orient_vec3 bad = v3((double)NAN, 0, 0), inf = v3(0, (double)INFINITY, 0);
     uint32_t f;
+    /* time or gyro unusable: the sample is ignored, the state untouched */
     f = orient_ahrs_update(&e, 1.0, bad, &acc, &mag);
     CHECK(f & ORIENT_AHRS_BAD_INPUT);
-    f = orient_ahrs_update(&e, 1.0, v3(0, 0, 0), &inf, &mag);
-    CHECK(f & ORIENT_AHRS_BAD_INPUT);
-    f = orient_ahrs_update(&e, 1.0, v3(0, 0, 0), &acc, &bad);
+    f = orient_ahrs_update(&e, 1.0, v3(0, 1e30, 0), &acc, &mag);
     CHECK(f & ORIENT_AHRS_BAD_INPUT);
     f = orient_ahrs_update(&e, (double)NAN, v3(0, 0, 0), &acc, &mag);
     CHECK(f & ORIENT_AHRS_BAD_INPUT);
@@ -125,7 +124,14 @@ static void test_bad_input(void)
     f = orient_ahrs_update(&e, 0.99, v3(0, 0, 0), &acc, &mag); /* repeated time */
     CHECK(f & ORIENT_AHRS_BAD_INPUT);
     CHECK_MSG(memcmp(&saved, &e, sizeof e) == 0, "rejected input changed the state");
-    f = orient_ahrs_update(&e, 1.0, v3(0.01, 0, 0), &acc, &mag);
+    /* accelerometer or magnetometer unusable: that reading is left out, the gyro still integrated */
+    f = orient_ahrs_update(&e, 1.0, v3(0.5, 0, 0), &inf, &mag);
+    CHECK(f & ORIENT_AHRS_BAD_INPUT);
+    f = orient_ahrs_update(&e, 1.01, v3(0.5, 0, 0), &acc, &bad);
+    CHECK(f & ORIENT_AHRS_BAD_INPUT);
+    CHECK_MSG(angle_deg(orient_ahrs_quat(&e), orient_ahrs_quat(&saved)) > 0.5 * 0.5 * 0.02 / DEG,
+              "the gyro of a sample with a bad accelerometer/magnetometer reading is still integrated");
+    f = orient_ahrs_update(&e, 1.02, v3(0.01, 0, 0), &acc, &mag);
     CHECK(!(f & ORIENT_AHRS_BAD_INPUT));
 }
 

@@ -29,6 +29,7 @@
 const orient_ahrs_settings orient_ahrs_default_settings = {
     .integrator = ORIENT_INTEGRATOR_EXP,
     .max_gap = 0.1,
+    .gyr_max = ORIENT_R(139.6), /* 8000 deg/s: twice the range of a 4000 deg/s part */
     .tau_acc = ORIENT_R(2.5),
     .tau_acc_rest = ORIENT_R(10.0),
     .tau_mag = ORIENT_R(25.0),
@@ -83,11 +84,6 @@ const orient_ahrs_settings orient_ahrs_default_settings = {
     .mag_dir_noise = ORIENT_R(0.02),
 };
 
-static bool finite3(const orient_vec3 *v)
-{
-    return isfinite(v->x) && isfinite(v->y) && isfinite(v->z);
-}
-
 static void reset_orientation(orient_ahrs *e)
 {
     ahrs_strapdown_reset(e);
@@ -105,6 +101,8 @@ void orient_ahrs_init(orient_ahrs *ahrs, const orient_ahrs_settings *settings, o
     e->flags = 0;
     e->t_last = 0.0;
     e->have_t = false;
+    e->dt_nom = 0;
+    e->gap_th = (orient_real)e->s.max_gap;
     e->sd.last_w = orient_vec3_make(0, 0, 0);
     ahrs_bias_init(e);
     ahrs_rest_init(e);
@@ -146,37 +144,81 @@ void orient_ahrs_set_mode(orient_ahrs *ahrs, orient_mode mode)
     ahrs->mode = (int)mode;
 }
 
-uint32_t orient_ahrs_update(orient_ahrs *ahrs, double t, orient_vec3 gyr, const orient_vec3 *acc,
-                            const orient_vec3 *mag)
+/* Plausibility limits of the accelerometer and magnetometer, beyond any part's range (the gyro's is a setting,
+ * gyr_max): a reading beyond them is a fault, flagged ORIENT_AHRS_BAD_INPUT and not used. */
+#define AHRS_ACC_MAX ORIENT_R(1000.0) /* m/s^2, about 100 g */
+#define AHRS_MAG_MAX ORIENT_R(10000.0) /* uT (the earth's field is 25-65 uT; magnetometers saturate below 5000) */
+/* A step longer than this many nominal steps (and than settings.max_gap) is a gap. */
+#define AHRS_GAP_STEPS ORIENT_R(5.0)
+
+static bool finite_below(const orient_vec3 *v, orient_real lim)
 {
-    orient_ahrs *e = ahrs;
-    const orient_ahrs_settings *s = &e->s;
-    if (!isfinite(t) || !finite3(&gyr) || (acc && !finite3(acc)) || (mag && !finite3(mag)) ||
-        (e->have_t && !(t > e->t_last))) {
-        /* ignored entirely: the state is untouched */
-        return (e->flags & ~(uint32_t)(ORIENT_AHRS_GAP)) | ORIENT_AHRS_BAD_INPUT;
+    /* false for NaN too */
+    return orient_fabs(v->x) <= lim && orient_fabs(v->y) <= lim && orient_fabs(v->z) <= lim;
+}
+
+/* Track the nominal sample step (for the gap threshold): follows a faster rate within a few samples, a slower one
+ * within tens (10 % per sample), so dropped samples and jitter move it little. */
+static void track_step(orient_ahrs *e, orient_real dt)
+{
+    if (!(e->dt_nom > ORIENT_R(0.0))) {
+        e->dt_nom = dt;
+    } else if (dt < e->dt_nom) {
+        e->dt_nom += ORIENT_R(0.5) * (dt - e->dt_nom);
+    } else {
+        orient_real up = e->dt_nom * ORIENT_R(1.1);
+        e->dt_nom = dt < up ? dt : up;
     }
+    orient_real th = AHRS_GAP_STEPS * e->dt_nom;
+    orient_real floor = (orient_real)e->s.max_gap;
+    e->gap_th = th > floor ? th : floor;
+}
+
+static void clamp_var(orient_real *v)
+{
+    const orient_real lim = ORIENT_PI * ORIENT_PI;
+    *v = *v < lim ? *v : lim; /* also replaces NaN */
+}
+
+/* The one per-sample path of both entry points: dt is the step since the previous sample (ignored when first). */
+static uint32_t step(orient_ahrs *e, bool first, orient_real dt, orient_vec3 gyr, const orient_vec3 *acc,
+                     const orient_vec3 *mag)
+{
+    const orient_ahrs_settings *s = &e->s;
     e->flags = 0;
-    orient_real dt = 0;
+    /* an implausible accelerometer or magnetometer reading is left out (the rest of the sample is still used) */
+    if (acc && !finite_below(acc, AHRS_ACC_MAX)) {
+        acc = NULL;
+        e->flags |= ORIENT_AHRS_BAD_INPUT;
+    }
+    if (mag && !finite_below(mag, AHRS_MAG_MAX)) {
+        mag = NULL;
+        e->flags |= ORIENT_AHRS_BAD_INPUT;
+    }
     bool gap = false;
-    if (e->have_t) {
-        double ddt = t - e->t_last;
-        if (ddt > s->max_gap) {
+    if (!first) {
+        if (e->dt_nom > ORIENT_R(0.0) && dt > e->gap_th) {
             gap = true;
             e->flags |= ORIENT_AHRS_GAP;
             e->sd.prev_dtheta = orient_vec3_make(0, 0, 0);
-            /* what the gyro would have added meanwhile is unknown: widen the uncertainty by a bias-clip drift */
-            orient_real drift = s->bias_clip * (orient_real)ddt;
-            e->incl.var += drift * drift;
-            e->head.var += drift * drift;
-            dt = (orient_real)s->max_gap; /* filters treat the gap as one long step */
+            /* what the sensor turned meanwhile is unknown: widen the uncertainty by the latest rate and a bias-clip
+             * drift over the gap, and where that is more than a few degrees let the filters start afresh */
+            orient_real drift = (orient_vec3_norm(e->sd.last_w) + s->bias_clip) * dt;
+            orient_real v = drift * drift;
+            e->incl.var += v;
+            e->head.var += v;
+            if (drift > ORIENT_R(0.05)) {
+                e->incl.n = 0;
+                ahrs_bias_reset_motion(e);
+                ahrs_heading_restart(e);
+            }
+            dt = e->gap_th; /* filters treat the gap as one long step */
         } else {
-            dt = (orient_real)ddt;
+            track_step(e, dt);
         }
+        e->head.since += dt;
+        e->hi.since += dt;
     }
-    e->t_last = t;
-    bool first = !e->have_t;
-    e->have_t = true;
 
     e->sd.last_w = ahrs_strapdown_rate(e, gyr);
     if (e->mode == ORIENT_MODE_GYRO) {
@@ -206,8 +248,10 @@ uint32_t orient_ahrs_update(orient_ahrs *ahrs, double t, orient_vec3 gyr, const 
         ahrs_incl_update(e, *acc, dt_eff);
     }
     if (mag && e->mode == ORIENT_MODE_9D) {
-        ahrs_heading_update(e, *mag, t, dt_eff);
+        ahrs_heading_update(e, *mag, dt_eff);
     }
+    clamp_var(&e->incl.var);
+    clamp_var(&e->head.var);
     if (e->mode == ORIENT_MODE_9D && e->head.n > 0) {
         e->flags |= ORIENT_AHRS_MAG_USED; /* the heading has been referenced to the magnetometer */
     }
@@ -218,6 +262,39 @@ uint32_t orient_ahrs_update(orient_ahrs *ahrs, double t, orient_vec3 gyr, const 
         e->flags |= ORIENT_AHRS_INITIALIZED;
     }
     return e->flags;
+}
+
+/* A sample that cannot be used at all (time, gyro): the state is untouched, as if the sample had been dropped
+ * (the next sample's step spans it). */
+static uint32_t ignored(const orient_ahrs *e)
+{
+    return (e->flags & ~(uint32_t)(ORIENT_AHRS_GAP)) | ORIENT_AHRS_BAD_INPUT;
+}
+
+uint32_t orient_ahrs_update(orient_ahrs *ahrs, double t, orient_vec3 gyr, const orient_vec3 *acc,
+                            const orient_vec3 *mag)
+{
+    orient_ahrs *e = ahrs;
+    if (!isfinite(t) || (e->have_t && !(t > e->t_last)) || !finite_below(&gyr, e->s.gyr_max)) {
+        return ignored(e);
+    }
+    bool first = !e->have_t;
+    orient_real dt = first ? ORIENT_R(0.0) : (orient_real)(t - e->t_last);
+    e->t_last = t;
+    e->have_t = true;
+    return step(e, first, dt, gyr, acc, mag);
+}
+
+uint32_t orient_ahrs_update_dt(orient_ahrs *ahrs, orient_real dt, orient_vec3 gyr, const orient_vec3 *acc,
+                               const orient_vec3 *mag)
+{
+    orient_ahrs *e = ahrs;
+    bool first = !e->have_t;
+    if ((!first && !(dt > ORIENT_R(0.0) && dt < ORIENT_R(1e9))) || !finite_below(&gyr, e->s.gyr_max)) {
+        return ignored(e);
+    }
+    e->have_t = true;
+    return step(e, first, dt, gyr, acc, mag);
 }
 
 orient_quat orient_ahrs_quat(const orient_ahrs *ahrs)

@@ -22,7 +22,7 @@ void ahrs_hardiron_init(orient_ahrs *e)
     hi->delay = 0;
     hi->ref_p = orient_vec3_make(0, 0, 0);
     hi->ref_g = orient_quat_identity();
-    hi->ref_t = 0.0;
+    hi->since = 0;
     hi->have_ref = false;
 }
 
@@ -35,7 +35,7 @@ void ahrs_hardiron_init(orient_ahrs *e)
  * (Same principle as Troni & Whitcomb 2019, "Field sensor bias calibration with angular-rate sensors",
  * doi:10.1109/TCST.2018.2810811, in a windowed least-squares form.)
  */
-void ahrs_hardiron_update(orient_ahrs *e, orient_vec3 mag, double t)
+void ahrs_hardiron_update(orient_ahrs *e, orient_vec3 mag)
 {
     const orient_ahrs_settings *s = &e->s;
     orient_ahrs_hardiron_state *hi = &e->hi;
@@ -47,11 +47,11 @@ void ahrs_hardiron_update(orient_ahrs *e, orient_vec3 mag, double t)
         hi->ref_p = p;
         hi->ref_u = u;
         hi->ref_g = e->sd.g;
-        hi->ref_t = t;
+        hi->since = 0;
         hi->have_ref = true;
         return;
     }
-    orient_real span = (orient_real)(t - hi->ref_t);
+    orient_real span = hi->since;
     if (span < s->hi_pair_t) {
         return;
     }
@@ -65,7 +65,7 @@ void ahrs_hardiron_update(orient_ahrs *e, orient_vec3 mag, double t)
     hi->ref_p = p;
     hi->ref_u = u;
     hi->ref_g = e->sd.g;
-    hi->ref_t = t;
+    hi->since = 0;
     if (span > ORIENT_R(4.0) * s->hi_pair_t) {
         return; /* too long apart (gap, missing magnetometer): frame I may have drifted */
     }

@@ -20,7 +20,7 @@ void ahrs_heading_init(orient_ahrs *e)
     hd->reject_t = e->s.mag_max_reject_t;
     hd->dist = true;
     hd->have_ref = false;
-    hd->t_last = 0.0;
+    hd->since = 0;
     ahrs_heading_reset(e);
 }
 
@@ -46,24 +46,24 @@ void ahrs_heading_restart(orient_ahrs *e)
     e->head.warm_done = false;
 }
 
-void ahrs_heading_update(orient_ahrs *e, orient_vec3 mag, double t, orient_real dt_gyr)
+void ahrs_heading_update(orient_ahrs *e, orient_vec3 mag, orient_real dt_gyr)
 {
     const orient_ahrs_settings *s = &e->s;
     orient_ahrs_heading_state *hd = &e->head;
-    if (hd->n > 0 && t - hd->t_last < (double)s->mag_period) {
+    if (hd->n > 0 && hd->since < s->mag_period) {
         /* decimated: the heading filter (tau_mag of tens of seconds) gains nothing from more samples */
         if (hd->dist) {
             e->flags |= ORIENT_AHRS_MAG_REJECTED;
         }
         return;
     }
-    orient_real dt = hd->n > 0 ? (orient_real)(t - hd->t_last) : dt_gyr;
-    if (dt > (orient_real)s->max_gap || !(dt > 0)) {
+    orient_real dt = hd->n > 0 ? hd->since : dt_gyr;
+    if (dt > e->gap_th || !(dt > 0)) {
         dt = dt_gyr;
     }
-    hd->t_last = t;
+    hd->since = 0;
     if (s->tau_hi > ORIENT_R(0.0)) {
-        ahrs_hardiron_update(e, mag, t);
+        ahrs_hardiron_update(e, mag);
         /* undo the estimated delay (m(t) = m_meas - delay w x m) where it is plausible, then the hard iron */
         orient_real dl = e->hi.delay;
         if (s->mag_delay_comp && dl > ORIENT_R(0.0) && dl < ORIENT_R(0.05)) {

@@ -64,12 +64,12 @@ void ahrs_bias_feedback(orient_ahrs *e, orient_quat q, orient_vec3 c_world, orie
 /* heading */
 void ahrs_heading_init(orient_ahrs *e);
 void ahrs_heading_reset(orient_ahrs *e);
-void ahrs_heading_update(orient_ahrs *e, orient_vec3 mag, double t, orient_real dt_gyr);
+void ahrs_heading_update(orient_ahrs *e, orient_vec3 mag, orient_real dt_gyr);
 void ahrs_heading_forget_ref(orient_ahrs *e); /* the field changed (hard iron): learn the reference again */
 void ahrs_heading_restart(orient_ahrs *e);    /* average the heading afresh (fast start) */
 
 /* hard iron: updates the estimate from this sample (raw field) */
 void ahrs_hardiron_init(orient_ahrs *e);
-void ahrs_hardiron_update(orient_ahrs *e, orient_vec3 mag, double t);
+void ahrs_hardiron_update(orient_ahrs *e, orient_vec3 mag);
 
 #endif

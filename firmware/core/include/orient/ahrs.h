@@ -33,8 +33,12 @@ enum {
     ORIENT_AHRS_ACC_REJECTED = 1u << 2, /* accelerometer rejected (non-gravity acceleration) */
     ORIENT_AHRS_MAG_REJECTED = 1u << 3, /* magnetometer rejected (magnetic disturbance) */
     ORIENT_AHRS_MAG_USED = 1u << 4,     /* heading is magnetometer-referenced */
-    ORIENT_AHRS_GAP = 1u << 5,          /* this sample followed a gap longer than max_gap; not integrated */
-    ORIENT_AHRS_BAD_INPUT = 1u << 6     /* this sample had non-finite values or non-increasing time; ignored */
+    ORIENT_AHRS_GAP = 1u << 5,          /* this sample followed a gap (several nominal steps, at least max_gap);
+                                         * not integrated, the uncertainty widened */
+    ORIENT_AHRS_BAD_INPUT = 1u << 6     /* a value was non-finite or implausible, or the time not increasing.
+                                         * Time or gyro bad: the sample is ignored (state untouched); accelerometer
+                                         * (beyond 1000 m/s^2) or magnetometer (beyond 10000 uT) bad: that reading is
+                                         * left out, the rest of the sample is used */
 };
 
 #include "orient/ahrs_state.h" /* orient_ahrs_settings and orient_ahrs (the state struct) */
@@ -57,6 +61,12 @@ void orient_ahrs_set_mode(orient_ahrs *ahrs, orient_mode mode);
  */
 uint32_t orient_ahrs_update(orient_ahrs *ahrs, double t, orient_vec3 gyr, const orient_vec3 *acc,
                             const orient_vec3 *mag);
+/*
+ * The same with the step dt (s) since the previous sample instead of a time stamp (no double arithmetic, for an
+ * MCU that knows its sample period); dt is ignored on the first sample after init. Both share one code path.
+ */
+uint32_t orient_ahrs_update_dt(orient_ahrs *ahrs, orient_real dt, orient_vec3 gyr, const orient_vec3 *acc,
+                               const orient_vec3 *mag);
 
 orient_quat orient_ahrs_quat(const orient_ahrs *ahrs);
 /* Estimated gyro bias, rad/s (already subtracted from the rates the estimator integrates). */

@@ -36,7 +36,10 @@ typedef enum {
 
 typedef struct {
     orient_integrator integrator;
-    double max_gap;            /* s; a longer time step is flagged ORIENT_AHRS_GAP and not integrated */
+    double max_gap;            /* s; a step longer than this and than 5 nominal steps (tracked from the time
+                                * stamps) is flagged ORIENT_AHRS_GAP and not integrated */
+    orient_real gyr_max;       /* rad/s; a gyro component beyond this is a fault: the sample is flagged
+                                * ORIENT_AHRS_BAD_INPUT and ignored (as if dropped) */
     orient_real tau_acc;       /* s; low-pass time constant of the accelerometer in the inertial frame */
     orient_real tau_acc_rest;  /* s; the same while at rest (used when longer than tau_acc) */
     orient_real tau_mag;       /* s; time constant of the heading correction */
@@ -154,7 +157,7 @@ typedef struct {
     orient_real ref_norm, ref_dip;
     orient_real cand_norm, cand_dip, cand_t;
     orient_real undisturbed_t, reject_t;
-    double t_last;             /* time of the last magnetometer sample used */
+    orient_real since;         /* s since the last magnetometer sample used */
     orient_real var;           /* rad^2, heading error variance (uncertainty output) */
     bool dist, have_ref, warm_done;
 } orient_ahrs_heading_state;
@@ -167,7 +170,7 @@ typedef struct {
     orient_real y[4];
     orient_vec3 ref_p, ref_u;  /* reference sample: field and delay term in frame I, rotation g */
     orient_quat ref_g;
-    double ref_t;
+    orient_real since;         /* s since the reference sample */
     bool have_ref;
 } orient_ahrs_hardiron_state;
 
@@ -176,6 +179,8 @@ typedef struct {
     int mode;                  /* orient_mode */
     uint32_t flags;
     double t_last;
+    orient_real dt_nom;        /* s, nominal sample step (tracked) */
+    orient_real gap_th;        /* s, steps longer than this are gaps */
     bool have_t;
     bool initialized;
     orient_ahrs_strapdown_state sd;
