@@ -46,6 +46,7 @@
 #include "orient/quat.h"
 #include "replay.h"
 #include "orient/linux/serial.h"
+#include "orient/version.h"
 #include "simimu.h"
 #include "trace.h"
 

@@ -2,6 +2,7 @@
 # Linux board port: i2c-dev, libgpiod data-ready, termios serial, monotonic time.
 file(GLOB ORIENT_LINUX_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.c)
 orient_library(orient_linux ${ORIENT_LINUX_SOURCES})
+add_library(orient::linux ALIAS orient_linux) # in-tree only: it needs orient_app (not installed)
 orient_scope(orient_linux _s)
 target_include_directories(orient_linux ${_s} ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_definitions(orient_linux ${_s} _GNU_SOURCE)

@@ -9,7 +9,7 @@ foreach(src ${ORIENT_C_TESTS})
   add_executable(${name} ${src})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE ORIENT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-                             ORIENT_BINARY_DIR="${CMAKE_BINARY_DIR}")
+                             ORIENT_BINARY_DIR="${PROJECT_BINARY_DIR}")
   target_link_libraries(${name} PRIVATE orient_app orient_sim orient_drivers orient_protocol orient_core)
   if(TARGET orient_linux)
     target_link_libraries(${name} PRIVATE orient_linux)

@@ -5,6 +5,11 @@
  * ORIENT_DOUBLE: define to 1 to build the core in double precision (default: single precision, float).
  * Every threshold used by the core is derived from ORIENT_EPSILON, the machine epsilon of orient_real,
  * never a magic number in the code.
+ *
+ * The precision is part of the ABI: every struct holding an orient_real changes size with it. The CMake targets
+ * (orient::core, PUBLIC definition) and orient.pc pass the library's ORIENT_DOUBLE on to everything compiled
+ * against it; a build that compiles the sources itself must define the same value for the library and its users.
+ * orient_real_size() reports the library's sizeof(orient_real), so a program can check it (ORIENT_PRECISION_OK).
  */
 #ifndef ORIENT_CONFIG_H
 #define ORIENT_CONFIG_H
@@ -44,5 +49,19 @@ typedef float orient_real;
 #endif
 
 #define ORIENT_PI ORIENT_R(3.14159265358979323846)
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* sizeof(orient_real) in the compiled library: 4 (float) or 8 (ORIENT_DOUBLE). */
+unsigned orient_real_size(void);
+
+#ifdef __cplusplus
+}
+#endif
+
+/* True when this translation unit and the library agree on the precision (a mismatch is a silent ABI break). */
+#define ORIENT_PRECISION_OK() (orient_real_size() == (unsigned)sizeof(orient_real))
 
 #endif /* ORIENT_CONFIG_H */

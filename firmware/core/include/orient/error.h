@@ -6,6 +6,10 @@
 #ifndef ORIENT_ERROR_H
 #define ORIENT_ERROR_H
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 enum {
     ORIENT_OK = 0,
     ORIENT_EINVAL = -1,    /* an argument is out of range or malformed */
@@ -22,5 +26,9 @@ enum {
 
 /* A short, static, human-readable name for an error code ("bus transfer failed", ...). Never NULL. */
 const char *orient_strerror(int err);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* ORIENT_ERROR_H */

@@ -19,6 +19,10 @@
 
 #include "orient/types.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 orient_quat orient_quat_from_rpy(orient_vec3 rpy);
 orient_vec3 orient_quat_to_rpy(orient_quat q);
 orient_mat3 orient_mat3_from_rpy(orient_vec3 rpy);
@@ -27,5 +31,9 @@ orient_quat orient_quat_from_zxz(orient_vec3 zxz);
 orient_vec3 orient_quat_to_zxz(orient_quat q);
 orient_mat3 orient_mat3_from_zxz(orient_vec3 zxz);
 orient_vec3 orient_mat3_to_zxz(orient_mat3 r);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

@@ -8,6 +8,10 @@
 #include <stddef.h>
 #include "orient/types.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 /* normalize((1 - t) a + t b') with a, b normalized first and b' = +-b on a's hemisphere. */
 orient_quat orient_quat_nlerp(orient_quat a, orient_quat b, orient_real t);
 /* Spherical linear interpolation along the shorter arc (inputs normalized first; t outside [0, 1] extrapolates
@@ -44,5 +48,9 @@ int orient_qspline_init(orient_qspline *s, const orient_quat *knots, const orien
 /* Orientation at time t; if omega is non-NULL, the body-frame angular velocity (rad/s) there
  * (q' = q (x) (0, omega) / 2). NaN t gives the first knot. */
 orient_quat orient_qspline_eval(const orient_qspline *s, orient_real t, orient_vec3 *omega);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

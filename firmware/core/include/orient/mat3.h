@@ -8,6 +8,10 @@
 
 #include "orient/types.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 orient_mat3 orient_mat3_identity(void);
 orient_mat3 orient_mat3_mul(orient_mat3 a, orient_mat3 b);
 orient_vec3 orient_mat3_mul_vec(orient_mat3 a, orient_vec3 v);
@@ -30,5 +34,9 @@ orient_mat3 orient_mat3_orthonormalize(orient_mat3 r);
  * For det A < 0 that is U diag(1, 1, -1) V^T of the SVD. Any scale of A. *ok = 1 on success; a singular
  * (|det| at rounding level of |A|^3) or non-finite matrix gives the identity and *ok = 0 (ok may be NULL). */
 orient_mat3 orient_mat3_nearest_rotation(orient_mat3 a, int *ok);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

@@ -16,6 +16,10 @@
 #include "orient/types.h"
 #include "orient/vec3.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 /* make, identity, mul, conj, dot and rotate are C99 inline definitions (end of this header; quat.c emits the
  * external definitions), so the estimator's hot path inlines them. */
 inline orient_quat orient_quat_make(orient_real w, orient_real x, orient_real y, orient_real z);
@@ -92,5 +96,9 @@ inline orient_vec3 orient_quat_rotate(orient_quat q, orient_vec3 v)
     orient_vec3 t = orient_vec3_scale(orient_vec3_cross(u, v), 2);
     return orient_vec3_add(orient_vec3_add(v, orient_vec3_scale(t, q.w)), orient_vec3_cross(u, t));
 }
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

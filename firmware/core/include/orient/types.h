@@ -17,8 +17,16 @@
 
 #include "orient/config.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 typedef struct { orient_real x, y, z; } orient_vec3;
 typedef struct { orient_real w, x, y, z; } orient_quat;
 typedef struct { orient_real m[3][3]; } orient_mat3;
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* ORIENT_TYPES_H */

@@ -5,6 +5,10 @@
 
 #include "orient/types.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 /* The tiny operations are C99 inline definitions (below), so they inline at -O1 and up as Fusion's static
  * inline math does; vec3.c emits the one external definition of each, so the symbols still exist (for -O0
  * builds, function pointers and ctypes). */
@@ -52,5 +56,9 @@ inline orient_vec3 orient_vec3_cross(orient_vec3 a, orient_vec3 b)
 {
     return orient_vec3_make(a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x);
 }
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

@@ -9,6 +9,10 @@
 
 #include "orient/imu.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 #define AK8963_ADDR 0x0C          /* inside the MPU-9250: CAD1 = CAD0 = 0 */
 #define AK8963_REG_WIA 0x00       /* WIA: device ID, reads 0x48 */
 #define AK8963_WIA 0x48
@@ -32,5 +36,9 @@
 int orient_ak8963_open(orient_imu *imu);
 /* Poll once: *fresh = true and raw[] (in the MPU accel/gyro frame) when a new reading was there. */
 int orient_ak8963_read(orient_imu *imu, int16_t raw[3], bool *fresh);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

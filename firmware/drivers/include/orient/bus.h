@@ -13,6 +13,10 @@
 #include <stdint.h>
 #include "orient/error.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 typedef struct {
     /* Write len bytes starting at register reg of the 7-bit address addr. Returns ORIENT_OK or ORIENT_E*. */
     int (*write_reg)(void *handle, uint8_t addr, uint8_t reg, const uint8_t *data, size_t len);
@@ -22,5 +26,9 @@ typedef struct {
     void (*delay_us)(void *handle, uint32_t us);
     void *handle;
 } orient_bus;
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

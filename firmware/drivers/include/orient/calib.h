@@ -20,6 +20,10 @@
 
 #include "orient/imu.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 typedef struct {
     orient_vec3 offset;
     orient_mat3 m;
@@ -48,5 +52,9 @@ int orient_mount_name(orient_mat3 r, char name[7]);
 orient_vec3 orient_calib3_apply(const orient_calib3 *c, orient_vec3 v);
 /* Calibrate each sensor of s, then rotate into the body frame. Other fields are kept. */
 orient_imu_sample orient_calib_apply(const orient_calib *c, orient_imu_sample s);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

@@ -16,6 +16,10 @@
 
 #include "orient/imu.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 #define ICM42688_ADDR_DEFAULT 0x68      /* AP_AD0 low; 0x69 high */
 #define ICM42688_REG_DEVICE_CONFIG 0x11 /* [0] SOFT_RESET_CONFIG; wait 1 ms after it */
 #define ICM42688_REG_INT_CONFIG 0x14    /* [2] INT1_MODE (1 latched), [1] INT1_DRIVE (1 push-pull), [0] INT1_POLARITY (1 high) */
@@ -50,5 +54,9 @@
 
 int orient_icm42688_open(orient_imu *imu);
 int orient_icm42688_read_raw(orient_imu *imu, orient_imu_raw *out, size_t max, size_t *n);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

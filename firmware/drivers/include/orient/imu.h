@@ -16,6 +16,10 @@
 #include "orient/types.h"
 #include "orient/bus.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 typedef struct {
     orient_vec3 gyr; /* rad/s, sensor frame */
     orient_vec3 acc; /* m/s^2, sensor frame */
@@ -125,5 +129,9 @@ const char *orient_imu_error_detail(const orient_imu *imu);
  * without edge events (microcontrollers, the simulator); the Linux port uses kernel edge events. */
 int orient_imu_wait_drdy(orient_imu *imu, int (*read_line)(void *ctx), void *ctx, uint32_t poll_us,
                          uint32_t timeout_us, int *level_out);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

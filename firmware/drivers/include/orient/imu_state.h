@@ -7,6 +7,10 @@
 #ifndef ORIENT_IMU_STATE_H
 #define ORIENT_IMU_STATE_H
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 #ifndef ORIENT_IMU_H
 #error "include imu.h, not imu_state.h"
 #endif
@@ -60,5 +64,9 @@ struct orient_imu {
     orient_imu_state state;
 };
 typedef struct orient_imu orient_imu;
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

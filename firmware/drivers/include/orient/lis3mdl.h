@@ -10,6 +10,10 @@
 
 #include "orient/imu.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 #define LIS3MDL_ADDR_LOW 0x1C        /* SDO/SA1 low (DS10530, I2C operation) */
 #define LIS3MDL_ADDR_HIGH 0x1E       /* SDO/SA1 high */
 #define LIS3MDL_AUTO_INC 0x80
@@ -30,5 +34,9 @@
 
 int orient_lis3mdl_open(orient_imu *imu); /* uses fixed.mag_addr (0: probe 0x1C then 0x1E) */
 int orient_lis3mdl_read(orient_imu *imu, int16_t raw[3], bool *fresh);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

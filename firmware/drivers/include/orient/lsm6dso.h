@@ -9,6 +9,10 @@
 
 #include "orient/imu.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 #define LSM6DSO_ADDR_DEFAULT 0x6A     /* SDO/SA0 low; 0x6B high (DS12140 I2C serial interface section) */
 #define LSM6DSO_REG_FIFO_CTRL3 0x09   /* [7:4] BDR_GY, [3:0] BDR_XL: batch data rates (ODR codes) */
 #define LSM6DSO_REG_FIFO_CTRL4 0x0A   /* [2:0] FIFO_MODE: 000 bypass (FIFO cleared), 110 continuous */
@@ -44,5 +48,9 @@
 
 int orient_lsm6dso_open(orient_imu *imu);
 int orient_lsm6dso_read_raw(orient_imu *imu, orient_imu_raw *out, size_t max, size_t *n);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

@@ -13,6 +13,10 @@
 
 #include "orient/imu.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 #define MPU_ADDR_DEFAULT 0x68      /* AD0 low; 0x69 with AD0 high (PS-9250, I2C interface) */
 
 #define MPU_REG_SMPLRT_DIV 0x19    /* reg 25: sample rate = internal rate / (1 + SMPLRT_DIV) */
@@ -54,5 +58,9 @@
 
 int orient_mpu6xxx_open(orient_imu *imu);
 int orient_mpu6xxx_read_raw(orient_imu *imu, orient_imu_raw *out, size_t max, size_t *n);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

@@ -9,6 +9,10 @@
 
 #include "orient/imu.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 #define QMC5883L_ADDR 0x0D
 #define QMC5883L_REG_DATA 0x00        /* X LSB, X MSB, Y LSB, Y MSB, Z LSB, Z MSB */
 #define QMC5883L_REG_STATUS 0x06      /* [2] DOR skipped, [1] OVL out of range, [0] DRDY */
@@ -26,5 +30,9 @@
 
 int orient_qmc5883l_open(orient_imu *imu);
 int orient_qmc5883l_read(orient_imu *imu, int16_t raw[3], bool *fresh);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

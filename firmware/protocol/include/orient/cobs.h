@@ -13,6 +13,10 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 /* Largest encoded length of n raw bytes (without delimiter): n + n/254 + 1. */
 #define ORIENT_COBS_MAX_ENCODED(n) ((n) + (n) / 254u + 1u)
 
@@ -24,5 +28,9 @@ int orient_cobs_encode(const uint8_t *src, size_t n, uint8_t *dst, size_t cap, s
  * Returns ORIENT_OK, ORIENT_EINVAL for invalid COBS (empty input, a 0x00 byte, a block running past the end),
  * or ORIENT_ERANGE when the decoded data would exceed cap. */
 int orient_cobs_decode(const uint8_t *src, size_t n, uint8_t *dst, size_t cap, size_t *out_len);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

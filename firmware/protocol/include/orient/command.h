@@ -16,6 +16,10 @@
 
 #include "orient/frame.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 typedef enum {
     ORIENT_CMD_START = 0x01,
     ORIENT_CMD_STOP = 0x02,
@@ -137,5 +141,9 @@ bool orient_cmd_cal_sample_mag(orient_cmd_state *st, double t, const float gyr[3
 
 /* Abort a calibration in progress (e.g. the sensor stopped delivering samples): *reply gets FAILED. */
 bool orient_cmd_cal_abort(orient_cmd_state *st, orient_msg_reply *reply);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

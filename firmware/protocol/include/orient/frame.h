@@ -14,6 +14,10 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 #define ORIENT_PROTOCOL_VERSION 1
 #define ORIENT_HEADER_LEN 12
 #define ORIENT_CRC_LEN 4
@@ -159,5 +163,9 @@ orient_frame_result orient_decoder_push(orient_decoder *d, uint8_t byte, orient_
 /* Up to n bytes, stopping right after the first accepted message: returns the bytes consumed; *got is true when
  * msg holds a message. Call again with the rest. */
 size_t orient_decoder_feed(orient_decoder *d, const uint8_t *data, size_t n, orient_message *msg, bool *got);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

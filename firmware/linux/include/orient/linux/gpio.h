@@ -19,6 +19,10 @@
 #include <stdbool.h>
 #include <stdint.h>
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 typedef enum { ORIENT_DRDY_CLOSED = 0, ORIENT_DRDY_GPIO, ORIENT_DRDY_TIMER } orient_drdy_kind;
 
 typedef struct {
@@ -34,7 +38,7 @@ typedef struct {
     int64_t clock_offset_ns; /* 1.6 on kernels < 5.7: CLOCK_REALTIME - CLOCK_MONOTONIC, subtracted */
     uint64_t events;        /* edges / ticks seen */
     uint64_t missed;        /* edges / ticks missed */
-    char error[200];
+    char error[512];
 } orient_drdy;
 
 /* Which data-ready implementation this build has: "libgpiod 1.6 API", "libgpiod 2.x API" or "none". */
@@ -57,5 +61,9 @@ int orient_drdy_wait(orient_drdy *d, int timeout_ms, uint64_t *ts_ns);
 
 /* Release the line (or the timer). Safe to call twice. */
 void orient_drdy_close(orient_drdy *d);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

@@ -20,6 +20,10 @@
 
 #include "orient/bus.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 #define ORIENT_I2C_RETRIES 3
 #define ORIENT_I2C_MAX_XFER 255 /* longest single read/write this port issues (i2c_msg len is u16; kernel caps 8 KiB) */
 #define ORIENT_I2C_SMBUS_BLOCK 32 /* I2C_SMBUS_BLOCK_MAX */
@@ -33,7 +37,7 @@ typedef struct {
     int slave_addr;      /* address last set with I2C_SLAVE (SMBus path), -1 none */
     uint32_t retries;    /* transfers that needed a retry */
     uint32_t errors;     /* transfers that failed after all retries */
-    char error[160];     /* last error, "i2c /dev/i2c-1 addr 0x68 reg 0x3b: read: Remote I/O error" */
+    char error[512];     /* last error, "i2c /dev/i2c-1 addr 0x68 reg 0x3b: read: Remote I/O error" */
 } orient_i2c;
 
 /* Open the adapter and probe its functionality. force_smbus uses SMBus transfers even where I2C_RDWR works (to test
@@ -49,5 +53,9 @@ void orient_i2c_set_ioctl(orient_i2c_ioctl_fn fn);
 orient_bus orient_i2c_bus(orient_i2c *i2c);
 
 void orient_i2c_close(orient_i2c *i2c);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

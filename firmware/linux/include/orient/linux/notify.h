@@ -10,6 +10,10 @@
 #include <stdbool.h>
 #include <stdint.h>
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 typedef struct {
     bool enabled;          /* $NOTIFY_SOCKET is set */
     uint64_t watchdog_us;  /* $WATCHDOG_USEC (for this pid), 0: no watchdog */
@@ -21,5 +25,9 @@ void orient_notify_init(orient_notify *n);
 int orient_notify_send(const orient_notify *n, const char *state);
 /* WATCHDOG=1 when half the watchdog period has passed since the last ping; now_us is CLOCK_MONOTONIC. */
 void orient_notify_watchdog(orient_notify *n, uint64_t now_us);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

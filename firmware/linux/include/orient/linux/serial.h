@@ -17,6 +17,10 @@
 #include <sys/types.h>
 #include <termios.h>
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 #define ORIENT_SERIAL_RING (16u * 1024u) /* ~170 ms at 921600 baud: bounded latency when the link saturates */
 
 typedef enum { ORIENT_PORT_CLOSED = 0, ORIENT_PORT_TTY, ORIENT_PORT_STDIO, ORIENT_PORT_PTY } orient_port_kind;
@@ -35,7 +39,7 @@ typedef struct {
     size_t head, count;     /* ring: oldest byte at head, count bytes queued */
     uint64_t tx_frames, tx_bytes, tx_dropped_frames;
     bool peer_gone;         /* stdio: stdout closed by the reader (EPIPE) */
-    char error[200];
+    char error[512];
 } orient_serial;
 
 /* Baud rate to its termios constant (B0 when unsupported). Supported: the standard rates 1200 ... 4000000,
@@ -60,5 +64,9 @@ ssize_t orient_serial_read(orient_serial *s, uint8_t *buf, size_t cap);
 
 /* Flush what can be flushed within timeout_ms, restore the tty / fd flags, close, remove the pty link. */
 void orient_serial_close(orient_serial *s, int timeout_ms);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

@@ -1,0 +1,31 @@
+# SPDX-License-Identifier: MIT
+# cmake -DDIRS="dir;dir" -P check_guards.cmake: fails naming every public header (DIRS/**/*.h) that declares
+# anything without the C++ linkage guard `#ifdef __cplusplus` / `extern "C" {`. A header of #includes and macros
+# only (orient.h, the umbrella) needs none.
+set(_missing "")
+set(_n 0)
+foreach(_d ${DIRS})
+  file(GLOB_RECURSE _hs ${_d}/*.h)
+  foreach(_h ${_hs})
+    math(EXPR _n "${_n} + 1")
+    file(READ ${_h} _text)
+    if(_text MATCHES "#ifdef __cplusplus[ \t\r\n]+extern \"C\" {")
+      continue()
+    endif()
+    # Strip /* */ comments, preprocessor lines and blanks: anything left is a declaration.
+    string(REGEX REPLACE "/\\*([^*]|\\*+[^*/])*\\*+/" "" _code "${_text}")
+    string(REGEX REPLACE "(^|\n)[ \t]*#[^\n]*" "\\1" _code "${_code}")
+    string(REGEX REPLACE "[ \t\r\n]" "" _code "${_code}")
+    if(NOT _code STREQUAL "")
+      list(APPEND _missing ${_h})
+    endif()
+  endforeach()
+endforeach()
+if(_n EQUAL 0)
+  message(FATAL_ERROR "check_guards: no headers found under ${DIRS}")
+endif()
+if(_missing)
+  string(REPLACE ";" "\n  " _list "${_missing}")
+  message(FATAL_ERROR "public headers without an extern \"C\" guard (C++ programs cannot link their functions):\n  ${_list}")
+endif()
+message(STATUS "check_guards: ${_n} public headers, each with an extern \"C\" guard or nothing to guard")
