@@ -245,7 +245,8 @@ def test_garbage_and_truncated_frames_counted_log_still_valid(capture, tmp_path)
     out = tmp_path / "log.csv"
     r = orient("log", "--port", cap, "-o", out, "-q")
     err = r.stderr.decode()
-    assert r.returncode == 0 and "Traceback" not in err, err
+    # The whole capture was read, but damaged frames are missing by sequence number: exit 5 (data lost).
+    assert r.returncode == 5 and "Traceback" not in err, err
     assert out.exists() and not Path(str(out) + ".part").exists()
     seq, t, q = log_columns(out)
     want = [m for m in msgs if isinstance(m, P.Orientation) and m.seq not in lost]
@@ -325,7 +326,8 @@ def test_port_disappears_mid_stream_with_garbage_on_the_line(capture, tmp_path):
             proc.kill()
         pty.close()
     err = err.decode()
-    assert proc.returncode == 0 and "Traceback" not in err, err
+    # Unplugged before the requested 60 s: exit 4 (cut short), what arrived is kept.
+    assert proc.returncode == 4 and "Traceback" not in err, err
     assert any(w in err for w in ("went away", "closed", "read failed")), f"no reason given for the end: {err!r}"
     assert out.exists() and not Path(str(out) + ".part").exists()
     seq, _, q = log_columns(out)
@@ -369,7 +371,8 @@ def test_orientd_killed_while_logging(long_trace, tmp_path):
             if p is not None and p.poll() is None:
                 p.kill()
     err = err.decode()
-    assert lg.returncode == 0 and "Traceback" not in err, err
+    # The device died before the requested 60 s: exit 4 (cut short), the rows received are kept.
+    assert lg.returncode == 4 and "Traceback" not in err, err
     assert out.exists() and not Path(str(out) + ".part").exists()
     seq, t, q = log_columns(out)
     assert len(seq) > 60, f"only {len(seq)} rows"
@@ -538,8 +541,9 @@ def test_disk_full_while_logging(capture, tmp_path, tiny_disk):
 
 
 def test_unwritable_log_target_dev_full(capture, tmp_path):
-    """Where the log's first write fails (its .part file is /dev/full): the message says the disk is full, the
-    exit is 1, nothing hangs."""
+    """A .part name that is a planted symlink (here to /dev/full) is never written through (issue 12, item 6): a
+    clear message, exit 1, nothing hangs, the link and its target untouched. (The disk filling up while logging is
+    test_disk_full_while_logging.)"""
     cap = tmp_path / "cap.bin"
     cap.write_bytes(join_frames([raw for raw, _ in capture]))
     out = tmp_path / "log.csv"
@@ -547,7 +551,7 @@ def test_unwritable_log_target_dev_full(capture, tmp_path):
     r = orient("log", "--port", cap, "-o", out, "-q")
     err = r.stderr.decode()
     assert r.returncode == 1 and "Traceback" not in err, err
-    assert "disk is full" in err
+    assert ".part exists" in err and os.readlink(str(out) + ".part") == "/dev/full" and not out.exists()
 
 
 def test_log_to_a_folder_that_does_not_exist(capture, tmp_path):

@@ -97,7 +97,8 @@ def test_log_survives_garbage_and_counts_it(tmp_path, capsys):
     cap = tmp_path / "cap.bin"
     cap.write_bytes(data[:500] + garbage + b"\0" + data[500:])
     out = tmp_path / "log.csv"
-    assert main(["log", "-i", str(cap), "-o", str(out), "-q"]) == 0
+    # The garbage broke a frame: one is missing by sequence number, so the log is complete but lost data (5).
+    assert main(["log", "-i", str(cap), "-o", str(out), "-q"]) == 5
     err = capsys.readouterr().err
     est, _ = _read_log(out)
     assert 98 <= len(est.t) <= 100 and "garbage" in err
@@ -165,7 +166,8 @@ def test_log_over_pty_ends_cleanly_when_pty_closes(tmp_path):
     assert (tmp_path / "pty.csv.part").exists() and not out.exists()
     os.close(pty.master)  # the "pulled cable"
     th.join(10)
-    assert not th.is_alive() and res["rc"] == 0
+    # Cut short before the requested 30 s: exit 4, and every row received is in the complete, renamed file.
+    assert not th.is_alive() and res["rc"] == 4
     assert out.exists() and not (tmp_path / "pty.csv.part").exists()
     text = out.read_text()
     assert text.endswith("\n")

@@ -14,6 +14,18 @@ from typing import List, Optional
 
 DEFAULT_BAUD = 921600
 
+EXIT_EPILOG = """exit codes (listen, log, plot --port, record; docs/HOST.md):
+  0  done in full: the requested duration or count reached, the input read to its end, the device announced
+     its end, or Ctrl-C/SIGTERM ended an open-ended run
+  1  error: could not start (port, file, option value) or could not write (disk full)
+  2  bad command line, or nothing can be shown here (no display, no interactive matplotlib backend)
+  4  cut short: the port went away or a read failed before the requested duration/count (also Ctrl-C/SIGTERM
+     before a requested --duration/--count); what was received is kept
+  5  data lost: frames missing by sequence number, or late rows that could not be written in time order
+  6  port busy: another process holds the port (its PID is named)
+  7  the device restarted and --on-restart stop was given
+  8  bytes arrived but no valid frame: not the Orient binary protocol (--format text? wrong --baud?)"""
+
 
 def _positive(v: str) -> float:
     x = float(v)
@@ -50,7 +62,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     sub.add_parser("ports", help="list serial ports", description="List serial ports with their descriptions.")
 
-    p = sub.add_parser("listen", help="show orientation live",
+    p = sub.add_parser("listen", help="show orientation live", epilog=EXIT_EPILOG,
+                       formatter_class=argparse.RawDescriptionHelpFormatter,
                        description="Show decoded orientation (quaternion, roll/pitch/yaw in degrees) with a status "
                                    "line: frame rate, dropped frames, CRC errors, garbage bytes. Piped, prints one "
                                    "CSV line per frame.")
@@ -58,15 +71,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--duration", type=_positive, help="stop after S seconds")
     p.add_argument("--count", type=_count, help="stop after N orientation frames")
 
-    p = sub.add_parser("log", help="record to CSV",
+    p = sub.add_parser("log", help="record to CSV", epilog=EXIT_EPILOG,
+                       formatter_class=argparse.RawDescriptionHelpFormatter,
                        description="Record orientation (and samples) to CSV, never half-written: FILE.part is "
                                    "renamed to FILE at the end (also on Ctrl-C or a pulled cable). See orient.log "
-                                   "for the columns.")
+                                   "for the columns, device restarts and the exit codes (docs/HOST.md).")
     _add_port(p)
-    p.add_argument("-o", "--output", required=True, help="CSV file to write")
+    p.add_argument("-o", "--output", required=True, help="CSV file to write (refused if it exists, unless --force)")
     p.add_argument("--duration", type=_positive, help="stop after S seconds")
     p.add_argument("--count", type=_count, help="stop after N rows")
     p.add_argument("--quiet", "-q", action="store_true", help="no status line")
+    p.add_argument("--force", "-f", action="store_true", help="overwrite an existing FILE (and a stale FILE.part)")
+    p.add_argument("--on-restart", choices=("continue", "stop"), default="continue",
+                   help="a device restart: continue in the same file as a new segment (default), or stop (exit 7)")
 
     p = sub.add_parser("convert", help="a log as MCAP or a ROS 2 bag",
                        description="Convert an orient log (or orientd --replay output) to MCAP (Foxglove, "
@@ -78,7 +95,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--world-frame", default="world", help="world (ENU) frame id (default world)")
     p.add_argument("--frame-id", default="imu_link", help="body frame id (default imu_link)")
 
-    p = sub.add_parser("plot", help="plot live or from a file",
+    p = sub.add_parser("plot", help="plot live or from a file", epilog=EXIT_EPILOG,
+                       formatter_class=argparse.RawDescriptionHelpFormatter,
                        description="Quaternion components, Euler angles and a 3-D view of the body axes. "
                                    "'orient plot FILE.csv -o out.png|svg' offline; 'orient plot --port P' live "
                                    "(with -o: collect for --duration, then write the image).")
@@ -119,7 +137,8 @@ def build_parser() -> argparse.ArgumentParser:
     _bus_arg(p)
     p.add_argument("--bypass", action="store_true", help="turn on an MPU-9250's I2C bypass to see its AK8963")
 
-    p = sub.add_parser("record", help="record raw samples from an I2C IMU into a trace",
+    p = sub.add_parser("record", help="record raw samples from an I2C IMU into a trace", epilog=EXIT_EPILOG,
+                       formatter_class=argparse.RawDescriptionHelpFormatter,
                        description="Read raw samples from an I2C IMU with smbus2 (no firmware) into a trace file "
                                    "(see orient.record for the register setup).")
     _bus_arg(p)
@@ -135,13 +154,14 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _open_link(args):
+    """(link, None) or (None, exit code) after saying why on stderr."""
     from orient.link import LinkError, open_link
 
     try:
-        return open_link(args.port, args.baud)
+        return open_link(args.port, args.baud), None
     except LinkError as e:
         print(f"orient {args.command}: {e}", file=sys.stderr)
-        return None
+        return None, e.code
 
 
 def open_bus(spec: str):
@@ -217,10 +237,17 @@ def _run(args) -> int:
         if not args.port:
             print("orient plot: give a FILE.csv to plot, or --port for a live plot", file=sys.stderr)
             return 2
-        link = _open_link(args)
+        from orient.plot import LivePlot, OutputProblem, check_image_output
+
+        if args.output is not None:
+            try:
+                check_image_output(args.output)
+            except OutputProblem as e:
+                print(f"orient plot: {e}", file=sys.stderr)
+                return 1
+        link, code = _open_link(args)
         if link is None:
-            return 1
-        from orient.plot import LivePlot
+            return code
 
         return LivePlot(link, window=args.window).run(args.output, args.duration, size)
     if cmd in ("probe", "record"):
@@ -228,7 +255,11 @@ def _run(args) -> int:
         try:
             bus = open_bus(args.bus)
         except (OSError, ValueError) as e:
-            print(f"orient {cmd}: cannot open I2C bus {name}: {getattr(e, 'strerror', None) or e}", file=sys.stderr)
+            from orient.link import os_error_text
+
+            why = os_error_text(name, e) if isinstance(e, OSError) and e.errno else \
+                f"{name}: {getattr(e, 'strerror', None) or e}"
+            print(f"orient {cmd}: cannot open I2C bus {why}", file=sys.stderr)
             return 1
         try:
             if cmd == "probe":
@@ -244,9 +275,17 @@ def _run(args) -> int:
                               args.acc_range, args.addr, name, **kw)
         finally:
             bus.close()
-    link = _open_link(args)
+    if cmd == "log":
+        from orient.log import OutputError, check_output
+
+        try:
+            check_output(args.output, args.force)  # before the port is opened
+        except OutputError as e:
+            print(f"orient log: {e}", file=sys.stderr)
+            return 1
+    link, code = _open_link(args)
     if link is None:
-        return 1
+        return code
     if cmd == "listen":
         from orient.listen import run_listen
 
@@ -254,7 +293,8 @@ def _run(args) -> int:
     if cmd == "log":
         from orient.log import run_log
 
-        return run_log(link, args.output, args.duration, args.count, quiet=args.quiet)
+        return run_log(link, args.output, args.duration, args.count, quiet=args.quiet, force=args.force,
+                       on_restart=args.on_restart)
     if cmd == "send":
         from orient.send import run_send
 

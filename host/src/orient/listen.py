@@ -4,6 +4,8 @@
 On a terminal, one line is refreshed ten times a second (quaternion, roll/pitch/yaw in degrees, frame rate, dropped
 frames, CRC errors, garbage bytes). Piped, every ORIENTATION frame is one CSV line on stdout
 (``t,seq,qw,qx,qy,qz,roll_deg,pitch_deg,yaw_deg``) and the status line goes to stderr once a second.
+A frame whose quaternion is not a unit quaternion (NaN, inf, zero) is printed with empty quaternion and angle
+fields, never with made-up angles, and counted. Exit codes: orient.link EXIT_* (docs/HOST.md).
 """
 from __future__ import annotations
 
@@ -14,9 +16,14 @@ from typing import Optional
 
 import numpy as np
 
+from orient import link as L
 from orient.link import EndOfStream, Link
 from orient.protocol import Orientation, Text
 from orient.session import Session
+
+
+def _q_ok(q) -> bool:
+    return all(math.isfinite(x) for x in q) and abs(math.sqrt(sum(x * x for x in q)) - 1.0) <= 1e-3
 
 
 def _rpy_deg(m: Orientation) -> tuple:
@@ -40,7 +47,10 @@ def run_listen(link: Link, duration: Optional[float] = None, count: Optional[int
     last_draw = t0 - 1.0
     latest: Optional[Orientation] = None
     n = 0
+    invalid = 0
     reason = "done"
+    ended = "complete"
+    announced = False
 
     def draw() -> None:
         r, p, y = _rpy_deg(latest)
@@ -59,13 +69,21 @@ def run_listen(link: Link, duration: Optional[float] = None, count: Optional[int
                 got = s.poll()
             except EndOfStream as e:
                 reason = str(e)
+                if link.kind == "port" and not announced:
+                    ended = "cut"
                 break
             for _, m in got:
                 if isinstance(m, Text):
                     print(f"device: {m.text}", file=err)
+                    announced = announced or L.announces_end(m.text)
                 if not isinstance(m, Orientation):
                     continue
                 n += 1
+                if not _q_ok(m.q):
+                    invalid += 1
+                    if not tty:
+                        print(f"{m.t:.6f},{m.seq},,,,,,,", file=out)
+                    continue
                 latest = m
                 if not tty:
                     r, p, y = _rpy_deg(m)
@@ -82,11 +100,26 @@ def run_listen(link: Link, duration: Optional[float] = None, count: Optional[int
                 print(s.status_line(), file=err, flush=True)
     except KeyboardInterrupt:
         reason = "interrupted"
+        if duration is not None or count is not None:
+            ended = "cut"
     finally:
         link.close()
     if tty:
         if latest is not None:
             draw()  # the final state
         print(file=out)
-    print(f"orient listen: {reason}; {s.status_line().strip()}", file=err)
-    return 0
+    msg = f"orient listen: {reason}; {s.status_line().strip()}"
+    if invalid:
+        msg += f"; {invalid} frames with an invalid quaternion (NaN, inf, zero: fields left empty)"
+    print(msg, file=err)
+    c = s.decoder.counters
+    if c.frames_ok == 0 and (c.garbage_bytes or s.decoder.pending):
+        print(f"orient listen: {link.name}: bytes but no valid Orient frame: not the binary protocol (device in "
+              f"--format text? wrong --baud?)", file=err)
+        return L.EXIT_NOT_PROTOCOL
+    if ended == "cut":
+        print(f"orient listen: cut short ({reason})", file=err)
+        return L.EXIT_CUT_SHORT
+    if c.dropped_frames:
+        return L.EXIT_DATA_LOST
+    return L.EXIT_OK

@@ -31,6 +31,46 @@ def _mpl(headless: bool):
     return plt
 
 
+IMAGE_SUFFIXES = (".png", ".svg", ".pdf")
+NON_INTERACTIVE = ("agg", "cairo", "pdf", "pgf", "ps", "svg", "template")
+
+
+class OutputProblem(Exception):
+    """An image path that cannot be written, or no way to show a window; the message says why."""
+
+
+def check_image_output(path: str) -> None:
+    """Refuse, before any work, an -o that is a directory or names no image file (``DIR/`` would otherwise become a
+    hidden ``DIR/.png``)."""
+    base = os.path.basename(path)
+    if not base or path.endswith(os.sep) or os.path.isdir(path):
+        raise OutputProblem(f"-o {path}: is a directory; give an image file, e.g. {os.path.join(path, 'plot.png')}")
+    stem, ext = os.path.splitext(base)
+    if base.startswith(".") and not ext:
+        stem, ext = "", base  # ".png": splitext sees a hidden file without suffix
+    if ext.lower() not in IMAGE_SUFFIXES:
+        raise OutputProblem(f"-o {path}: the name must end in {', '.join(IMAGE_SUFFIXES)}")
+    if not stem:
+        raise OutputProblem(f"-o {path}: names no file, only the suffix {ext}")
+    d = os.path.dirname(path) or "."
+    if not os.path.isdir(d):
+        raise OutputProblem(f"-o {path}: directory {d} does not exist")
+
+
+def interactive_problem() -> Optional[str]:
+    """None if a window can be shown; else why not (no display, or matplotlib has no interactive backend)."""
+    if _headless():
+        return "no display (DISPLAY/WAYLAND_DISPLAY unset); give -o FILE.png|svg"
+    import matplotlib
+    import matplotlib.pyplot  # noqa: F401  (picks the backend)
+
+    backend = str(matplotlib.get_backend()).lower()
+    if backend.split(".")[-1].replace("module://", "") in NON_INTERACTIVE or "inline" in backend:
+        return (f"matplotlib has no interactive backend here (it chose {backend}): install one (Debian: sudo apt "
+                f"install python3-tk; or pip install PyQt5) or give -o FILE.png|svg")
+    return None
+
+
 def _headless() -> bool:
     return not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY") and sys.platform != "darwin" \
         and sys.platform != "win32"
@@ -134,6 +174,17 @@ def run_plot_file(path: str, out: Optional[str], size_px: tuple = (1200, 800)) -
     from orient.estimate import EstimateError, read_estimate
 
     try:
+        if out is not None:
+            check_image_output(out)
+        else:
+            why = interactive_problem()
+            if why:
+                print(f"orient plot: {why}", file=sys.stderr)
+                return 2
+    except OutputProblem as e:
+        print(f"orient plot: {e}", file=sys.stderr)
+        return 1
+    try:
         est = read_estimate(path)
     except EstimateError as e:
         print(f"orient plot: {e}", file=sys.stderr)
@@ -146,9 +197,6 @@ def run_plot_file(path: str, out: Optional[str], size_px: tuple = (1200, 800)) -
         return 1
     fig = figure_for(est.t, est.q, rpy, title=os.path.basename(path), size_px=size_px)
     if out is None:
-        if _headless():
-            print("orient plot: no display; give -o FILE.png|svg", file=sys.stderr)
-            return 2
         import matplotlib.pyplot as plt
 
         plt.show()
@@ -219,11 +267,14 @@ class LivePlot:
         self.buf = RingBuffer(int(window * max_rate))
         self.stop = threading.Event()
         self.end_reason = ""
+        self.cut = False
+        self.announced = False
+        self.invalid = 0
         self.thread = threading.Thread(target=self._reader, name="orient-plot-reader", daemon=True)
 
     def _reader(self) -> None:
-        from orient.link import EndOfStream
-        from orient.protocol import Orientation
+        from orient.link import EndOfStream, announces_end
+        from orient.protocol import Orientation, Text
         from orient.rotation import quat_to_rpy
 
         while not self.stop.is_set():
@@ -231,12 +282,32 @@ class LivePlot:
                 got = self.session.poll()
             except EndOfStream as e:
                 self.end_reason = str(e)
+                self.cut = getattr(self.session.link, "kind", "input") == "port" and not self.announced
                 break
             for _, m in got:
                 if isinstance(m, Orientation):
-                    rpy = m.euler if m.euler is not None else quat_to_rpy(np.asarray(m.q, dtype=float))
+                    q = np.asarray(m.q, dtype=float)
+                    if not (np.isfinite(q).all() and abs(np.linalg.norm(q) - 1.0) <= 1e-3):
+                        self.invalid += 1  # never drawn as a made-up attitude
+                        continue
+                    rpy = m.euler if m.euler is not None else quat_to_rpy(q)
                     self.buf.add(m.t, m.q, rpy)
+                elif isinstance(m, Text) and announces_end(m.text):
+                    self.announced = True
         self.stop.set()
+
+    def exit_code(self, duration: Optional[float]) -> int:
+        """orient.link EXIT_*: cut short when a port ended before the requested duration, data lost on gaps."""
+        from orient.link import EXIT_CUT_SHORT, EXIT_DATA_LOST, EXIT_OK
+
+        if self.cut and duration is not None:
+            print(f"orient plot: cut short ({self.end_reason}) before the requested {duration:g} s", file=sys.stderr)
+            return EXIT_CUT_SHORT
+        c = self.session.decoder.counters
+        if c.dropped_frames:
+            print(f"orient plot: data lost: {c.dropped_frames} frames missing by sequence number", file=sys.stderr)
+            return EXIT_DATA_LOST
+        return EXIT_OK
 
     def build(self, size_px: tuple = (1200, 800)):
         plt = _mpl(_headless())
@@ -292,14 +363,22 @@ class LivePlot:
         return self.artists()
 
     def run(self, out: Optional[str], duration: Optional[float], size_px: tuple = (1200, 800)) -> int:
+        if out is None:
+            why = interactive_problem()
+            if why:
+                print(f"orient plot: {why} (the plot is written at the end)", file=sys.stderr)
+                self.session.link.close()
+                return 2
+        else:
+            try:
+                check_image_output(out)
+            except OutputProblem as e:
+                print(f"orient plot: {e}", file=sys.stderr)
+                self.session.link.close()
+                return 1
         self.thread.start()
         try:
-            if out is not None or _headless():
-                if out is None:
-                    print("orient plot: no display; give -o FILE.png|svg (the plot is written at the end)",
-                          file=sys.stderr)
-                    self.stop.set()
-                    return 2
+            if out is not None:
                 # Headless: collect for the duration (or until the stream ends), then draw what was collected.
                 t0 = time.monotonic()
                 try:
@@ -312,6 +391,11 @@ class LivePlot:
                 t, q, rpy, count = self.buf.snapshot()
                 ok = np.isfinite(t)
                 if not ok.any():
+                    c = self.session.decoder.counters
+                    if c.frames_ok == 0 and (c.garbage_bytes or self.session.decoder.pending):
+                        print(f"orient plot: {self.session.link.name}: bytes but no valid Orient frame: not the "
+                              f"binary protocol (device in --format text? wrong --baud?)", file=sys.stderr)
+                        return 8
                     print(f"orient plot: no orientation received ({self.end_reason or 'nothing decoded'})",
                           file=sys.stderr)
                     return 1
@@ -319,7 +403,10 @@ class LivePlot:
                                  size_px=size_px)
                 save(fig, out)
                 print(f"orient plot: wrote {out} ({count} orientation frames)", file=sys.stderr)
-                return 0
+                if self.invalid:
+                    print(f"orient plot: {self.invalid} frames with an invalid quaternion (NaN, inf, zero) not drawn",
+                          file=sys.stderr)
+                return self.exit_code(duration)
             import matplotlib.pyplot as plt
             from matplotlib.animation import FuncAnimation
 
@@ -331,7 +418,7 @@ class LivePlot:
                 timer.add_callback(plt.close, self.fig)
                 timer.start()
             plt.show()
-            return 0
+            return self.exit_code(duration)
         except KeyboardInterrupt:
             return 0
         finally:
