@@ -1,19 +1,25 @@
 /* SPDX-License-Identifier: MIT */
 /*
- * bench_ahrs_cost.c - cost of one estimator update (Benchmark 4, issue 4), driven by bench/bench_cost.sh.
+ * bench_ahrs_cost.c - cost of one estimator step (issue 10 benchmark 3), driven by bench/bench_cost.sh.
  *
- * One harness, three adapters chosen at compile time, so every estimator sees the same input, loop and timing:
- *   (default)          Orient's orient_ahrs_update (this repo, C)
- *   -DCOST_PEER_FUSION  x-io Fusion's FusionAhrsUpdate / FusionAhrsUpdateNoMagnetometer (C; sources from PyPI sdist)
- *   -DCOST_PEER_VQF     VQF's VQF::update (C++; the file is then compiled as C++; sources from the vqf package)
+ * One harness, three adapters chosen at compile time, so every estimator sees the same input, loop and timing.
+ * A step is the update call plus reading the quaternion (what a user does with every sample):
+ *   (default)          Orient: orient_ahrs_update + orient_ahrs_quat (this repo, C)
+ *   -DCOST_PEER_FUSION  x-io Fusion: FusionAhrsUpdate / FusionAhrsUpdateNoMagnetometer + FusionAhrsGetQuaternion
+ *                       (C; sources from the PyPI sdist)
+ *   -DCOST_PEER_VQF     VQF: VQF::update + getQuat9D / getQuat6D (C++; the file is then compiled as C++; sources
+ *                       from the vqf package)
+ * A magnetometer sample that is NaN (a slower magnetometer, e.g. a phone's at 25-50 Hz) is not passed: Orient gets
+ * a NULL field, VQF the 2-argument update; Fusion, whose API has no such call in 9D, gets the last measured field.
  * Peers are compiled by bench_cost.sh under /tmp with the same compiler family and flags; never part of the build.
  *
  * Usage: bench_ahrs_cost INPUT.bin 6d|9d [PASSES]
- *   INPUT.bin: int64 n, then n rows of 10 float64: t (s), gyr (rad/s), acc (m/s^2), mag (uT) (bench_cost.sh writes
- *   it from a BROAD trial). PASSES > 0: time PASSES passes over the data (after one warm-up pass), print the best
+ *   INPUT.bin: int64 n, then n rows of 10 float64: t (s), gyr (rad/s), acc (m/s^2), mag (uT, NaN where not measured)
+ *   (bench_cost.sh writes it from a BROAD or phone trial). PASSES > 0: time PASSES passes over the data (after one warm-up pass), print the best
  *   pass in ns per update. PASSES = 0: one pass, no timing: for `valgrind --tool=callgrind --toggle-collect=...`
- *   which counts the instructions inside the update function only.
- * Prints: "name mode ns_per_update state_bytes checksum" (checksum: the final quaternion, so the work is kept).
+ *   which counts the instructions inside the update and quaternion functions only.
+ * Prints: "name mode ns_per_step state_bytes checksum" (checksum: the sum of every quaternion read, so the work is
+ * kept).
  */
 #include <stdint.h>
 #include <stdio.h>
@@ -42,12 +48,12 @@ static void peer_convert(const double *row, in_real *out)
 static void peer_update(const in_real *x, double t)
 {
     (void)t;
-    if (peer_9d)
+    if (peer_9d && x[6] == x[6])
         peer->update(x, x + 3, x + 6);
     else
         peer->update(x, x + 3);
 }
-static double peer_check(void)
+static double peer_read(void)
 {
     vqf_real_t q[4];
     if (peer_9d)
@@ -64,6 +70,7 @@ static size_t peer_state_bytes(void) { return sizeof(VQF); }
 typedef float in_real;
 static FusionAhrs peer;
 static int peer_9d;
+static float last_mag[3];
 static void peer_init(double rate_hz, int nine_d)
 {
     /* Settings of Fusion's README example (gain 0.5, 2000 dps range, 10 deg rejections, 5 s timeout), ENU. */
@@ -84,7 +91,10 @@ static void peer_convert(const double *row, in_real *out)
     int k;
     for (k = 0; k < 3; k++) out[k] = (float)(row[1 + k] * 57.29577951308232); /* deg/s */
     for (k = 0; k < 3; k++) out[3 + k] = (float)(row[4 + k] / 9.80665);      /* g */
-    for (k = 0; k < 3; k++) out[6 + k] = (float)row[7 + k];                 /* uT (any unit) */
+    if (row[7] == row[7]) {
+        for (k = 0; k < 3; k++) last_mag[k] = (float)row[7 + k]; /* uT (any unit); held where not measured */
+    }
+    for (k = 0; k < 3; k++) out[6 + k] = last_mag[k];
 }
 static void peer_update(const in_real *x, double t)
 {
@@ -95,7 +105,7 @@ static void peer_update(const in_real *x, double t)
     else
         FusionAhrsUpdateNoMagnetometer(&peer, g, a);
 }
-static double peer_check(void)
+static double peer_read(void)
 {
     FusionQuaternion q = FusionAhrsGetQuaternion(&peer);
     return (double)(q.element.w + q.element.x + q.element.y + q.element.z);
@@ -125,9 +135,9 @@ static void peer_update(const in_real *x, double t)
     g.x = x[0], g.y = x[1], g.z = x[2];
     a.x = x[3], a.y = x[4], a.z = x[5];
     m.x = x[6], m.y = x[7], m.z = x[8];
-    (void)orient_ahrs_update(&peer, t, g, &a, peer_9d ? &m : NULL);
+    (void)orient_ahrs_update(&peer, t, g, &a, peer_9d && x[6] == x[6] ? &m : NULL);
 }
-static double peer_check(void)
+static double peer_read(void)
 {
     orient_quat q = orient_ahrs_quat(&peer);
     return (double)(q.w + q.x + q.y + q.z);
@@ -145,9 +155,13 @@ static double now_ns(void)
 static double run_pass(const in_real *x, const double *t, long n, double rate_hz, int nine_d)
 {
     long i;
+    double sum = 0.0;
     peer_init(rate_hz, nine_d);
-    for (i = 0; i < n; i++) peer_update(x + (size_t)i * 9, t[i]);
-    return peer_check();
+    for (i = 0; i < n; i++) {
+        peer_update(x + (size_t)i * 9, t[i]);
+        sum += peer_read();
+    }
+    return sum;
 }
 
 int main(int argc, char **argv)
