@@ -16,123 +16,27 @@ this, ``'none'`` never), and the report says so.
 """
 from __future__ import annotations
 
-import math
 import os
 import sys
 from dataclasses import dataclass
-from typing import Dict, Optional
+from typing import Callable, Optional, Sequence
 
 import numpy as np
 
+from orient.trace import Log, TraceError, read_log
+
 QCOLS = ("qw", "qx", "qy", "qz")
 
-
-class EstimateError(ValueError):
-    """A malformed estimate file; the message names the file, the line and the problem."""
-
-
-@dataclass
-class Estimate:
-    t: np.ndarray                 # (N,) s
-    q: np.ndarray                 # (N, 4), NaN rows where the file has no estimate
-    columns: Dict[str, np.ndarray]  # every numeric column by name (NaN where empty)
-    path: str = ""
+# The one reader of the CSV dialect is orient.trace.read_log (orient.csvio does the parsing); these names stay for
+# the callers that knew them.
+EstimateError = TraceError
+Estimate = Log
 
 
-def read_estimate(path: str) -> Estimate:
-    name = os.fspath(path)
-    try:
-        with open(name, "r", encoding="utf-8-sig", newline="") as f:
-            lines = f.read().splitlines()
-    except OSError as e:
-        raise EstimateError(f"{name}: cannot read: {e.strerror or e}") from None
-    except UnicodeDecodeError as e:
-        raise EstimateError(f"{name}: not UTF-8 text ({e.reason})") from None
-    i = 0
-    while i < len(lines) and (lines[i].startswith("#") or not lines[i].strip()):
-        i += 1
-    if i == len(lines):
-        raise EstimateError(f"{name}: no header row (expected one starting t,qw,qx,qy,qz)")
-    header = [h.strip().strip('"') for h in lines[i].split(",")]
-    missing = [c for c in ("t",) + QCOLS if c not in header]
-    if missing:
-        raise EstimateError(f"{name}:{i + 1}: header lacks column(s) {', '.join(missing)}")
-    data = lines[i + 1:]
-    while data and not data[-1].strip():
-        data.pop()  # blank lines at the end are allowed
-    cols = _fast_columns(data, header)
-    if cols is None:
-        cols = _slow_columns(data, header, name, i + 2)
-    nrows = len(data)
-    t = cols["t"]
-    if not np.isfinite(t).all():
-        k = int(np.flatnonzero(~np.isfinite(t))[0])
-        raise EstimateError(f"{name}:{i + 2 + k}: column 't' is empty or not finite")
-    bad = np.flatnonzero(np.diff(t) <= 0)
-    if len(bad):
-        raise EstimateError(f"{name}:{i + 3 + int(bad[0])}: t does not increase ({t[bad[0]]:.9g} then "
-                            f"{t[bad[0] + 1]:.9g})")
-    q = np.stack([cols[c] for c in QCOLS], axis=1) if nrows else np.zeros((0, 4))
-    partial = np.isnan(q).any(axis=1) & ~np.isnan(q).all(axis=1)
-    if partial.any():
-        k = int(np.flatnonzero(partial)[0])
-        raise EstimateError(f"{name}:{i + 2 + k}: quaternion partly empty")
-    return Estimate(t, q, cols, name)
-
-
-def _fast_columns(data, header) -> Optional[Dict[str, np.ndarray]]:
-    """All columns with numpy's string-to-float conversion; None when anything is irregular (the slow path then
-    finds and names the problem)."""
-    ncol = len(header)
-    try:
-        fields = [line.split(",") for line in data]
-        if any(len(f) != ncol for f in fields):
-            return None
-        arr = np.array(fields, dtype=str).reshape(len(data), ncol)
-        arr = np.char.strip(arr)
-        arr = np.where(arr == "", "nan", arr)
-        out = {}
-        for j, col in enumerate(header):
-            try:
-                out[col] = arr[:, j].astype(float)
-            except ValueError:
-                if col in ("t",) + QCOLS:
-                    return None
-        return out
-    except (ValueError, MemoryError):
-        return None
-
-
-def _slow_columns(data, header, name: str, first_line: int) -> Dict[str, np.ndarray]:
-    ncol = len(header)
-    rows = []
-    for k, line in enumerate(data):
-        ln = first_line + k
-        if not line.strip():
-            raise EstimateError(f"{name}:{ln}: blank line before more data")
-        parts = line.split(",")
-        if len(parts) != ncol:
-            raise EstimateError(f"{name}:{ln}: {len(parts)} fields, the header has {ncol}")
-        vals = []
-        for col, p in zip(header, parts):
-            p = p.strip()
-            if p == "" or p.lower() == "nan":
-                vals.append(math.nan)
-                continue
-            try:
-                vals.append(float(p))
-            except ValueError:
-                vals.append(None)
-                if col in ("t",) + QCOLS:
-                    raise EstimateError(f"{name}:{ln}: column {col!r}: {p!r} is not a number") from None
-        rows.append(vals)
-    cols: Dict[str, np.ndarray] = {}
-    for j, col in enumerate(header):
-        vals = [r[j] for r in rows]
-        if any(v is None for v in vals):
-            continue  # a text column (not ours); ignored like unknown trace columns
-        cols[col] = np.array(vals, dtype=float)
-    return cols
+def read_estimate(path: str, columns: Optional[Sequence[str]] = None,
+                  progress: Optional[Callable[[int, Optional[int]], None]] = None) -> Log:
+    """An estimate file: :func:`orient.trace.read_log` (``t``, ``q``/``quat``, ``columns``)."""
+    return read_log(path, columns=columns, progress=progress)
 
 
 def match_times(est_t: np.ndarray, trace_t: np.ndarray, tol: Optional[float] = None) -> np.ndarray:
@@ -164,33 +68,64 @@ class EvalResult:
 
 
 def evaluate_files(estimate_path: str, trace_path: str, align: str = "auto", tol: Optional[float] = None,
-                   offset: float = 0.0) -> EvalResult:
+                   offset: float = 0.0, quiet: bool = True) -> EvalResult:
+    """Score an estimate file against a trace's truth. Memory: the estimate's t and quaternion, the trace's t, truth
+    and moving flags, and the three per-sample errors -- about 100 bytes per sample (1 h at 1 kHz: about 0.5 GB);
+    the other columns of both files are checked as they are read, not kept."""
     from orient import evaluate
-    from orient.trace import read_trace
+    from orient.progress import file_bar
+    from orient.trace import read_trace_table
 
-    est = read_estimate(estimate_path)
-    tr = read_trace(trace_path)
-    if tr.quat is None:
-        raise EstimateError(f"{trace_path}: the trace has no truth (qw,qx,qy,qz) to evaluate against")
-    have = np.isfinite(est.q).all(axis=1)
-    et, eq = est.t[have] + offset, est.q[have]
-    if len(et) == 0:
+    with file_bar(estimate_path, "reading estimate", quiet=quiet) as bar:
+        est = read_log(estimate_path, columns=(), progress=bar.update_to)
+    have = np.isfinite(est.quat).all(axis=1)
+    if not have.any():
         raise EstimateError(f"{estimate_path}: no row holds a quaternion")
+    if have.all():
+        et, eq = est.t, est.quat
+    else:
+        et, eq = est.t[have], est.quat[have]
+    del est, have
+    with file_bar(trace_path, "reading trace", quiet=quiet) as bar:
+        tr = read_trace_table(trace_path, keep=("t",) + QCOLS + ("moving",), progress=bar.update_to)
+    c = tr.columns
+    if "qw" not in c:
+        raise EstimateError(f"{trace_path}: the trace has no truth (qw,qx,qy,qz) to evaluate against")
+    if "not ground truth" in getattr(tr, "meta", {}).get("quaternion", ""):  # an orient log (issue 12)
+        raise EstimateError(f"{trace_path}: its qw,qx,qy,qz are a device's own estimate (its metadata says so: "
+                            f"'quaternion: {tr.meta['quaternion']}'), not ground truth to evaluate against")
+    tt = c.pop("t")
+    n = len(tt)
+    q_truth = np.empty((n, 4))
+    for k, nm in enumerate(QCOLS):
+        q_truth[:, k] = c.pop(nm)
+    moving = (c.pop("moving") == 1.0) if "moving" in c else None
+    if offset:
+        et = et + offset
     aligned = False
-    if align == "start" or (align == "auto" and (et[-1] < tr.t[0] or et[0] > tr.t[-1])):
-        shift = tr.t[0] - et[0]
+    if n and (align == "start" or (align == "auto" and (et[-1] < tt[0] or et[0] > tt[-1]))):
+        shift = tt[0] - et[0]
         et = et + shift
         offset += shift
         aligned = True
-    idx = match_times(et, tr.t, tol)
+    idx = match_times(et, tt, tol)
     ok = idx >= 0
-    q_est = np.full((len(tr), 4), np.nan)
+    q_est = np.full((n, 4), np.nan)
     q_est[ok] = eq[idx[ok]]
-    err = evaluate.errors(np.where(ok[:, None], q_est, 1.0), np.where(np.isfinite(tr.quat), tr.quat, 1.0))
-    nan = np.where(ok & np.isfinite(tr.quat).all(axis=1), 0.0, np.nan)
-    err = evaluate.Errors(err.total + nan, err.heading + nan, err.inclination + nan)
-    scores = evaluate.score(q_est, tr.quat, tr.moving)
-    return EvalResult(scores, err, tr.t, int(ok.sum()), offset, aligned)
+    matched = int(ok.sum())
+    if not matched and n:  # issue 12: say so, rather than "truth is missing"
+        raise EstimateError(f"{estimate_path} and {trace_path} do not overlap in time: estimate t {et[0]:.6f} .. "
+                            f"{et[-1]:.6f} s{f' (after an offset of {offset:+.6f} s)' if offset else ''}, trace t "
+                            f"{tt[0]:.6f} .. {tt[-1]:.6f} s, no row within the match tolerance; --align start or "
+                            f"--offset S lines them up")
+    del idx, ok, eq, et
+    err = evaluate.errors(q_est, q_truth)
+    mask = np.isfinite(q_truth).all(axis=1) & np.isfinite(q_est).all(axis=1)
+    del q_est, q_truth
+    if moving is not None:
+        mask &= moving
+    scores = evaluate.score_errors(err, mask)
+    return EvalResult(scores, err, tt, matched, offset, aligned)
 
 
 def report_text(r: EvalResult, estimate_path: str, trace_path: str) -> str:
@@ -208,11 +143,10 @@ def report_text(r: EvalResult, estimate_path: str, trace_path: str) -> str:
 
 
 def run_eval(estimate_path: str, trace_path: str, out_png: Optional[str] = None, align: str = "auto",
-             tol: Optional[float] = None, offset: float = 0.0) -> int:
-    from orient.trace import TraceError
-
+             tol: Optional[float] = None, offset: float = 0.0, quiet: bool = False) -> int:
+    """``orient eval``: the report on stdout, progress bars on stderr (a terminal only, and not with quiet)."""
     try:
-        r = evaluate_files(estimate_path, trace_path, align, tol, offset)
+        r = evaluate_files(estimate_path, trace_path, align, tol, offset, quiet=quiet)
     except (EstimateError, TraceError, ValueError) as e:
         print(f"orient eval: {e}", file=sys.stderr)
         return 1

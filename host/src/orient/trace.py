@@ -21,15 +21,17 @@ e.g. ``trace.csv:17: column 'gx': 'abc' is not a number``.
 """
 from __future__ import annotations
 
-import io
 import math
 import os
 from dataclasses import dataclass, field
-from typing import IO, Dict, List, Optional, Sequence, Union
+from typing import IO, Callable, Dict, List, Optional, Sequence, Union
 
 import numpy as np
 
-__all__ = ["Trace", "TraceError", "read_trace", "write_trace", "REQUIRED_COLUMNS", "OPTIONAL_COLUMNS"]
+from orient.csvio import Chunk, CsvError, Table, read_table
+
+__all__ = ["Trace", "TraceError", "read_trace", "write_trace", "Log", "read_log", "read_trace_table",
+           "REQUIRED_COLUMNS", "OPTIONAL_COLUMNS"]
 
 REQUIRED_COLUMNS = ("t", "gx", "gy", "gz", "ax", "ay", "az")
 MAG_COLUMNS = ("mx", "my", "mz")
@@ -42,8 +44,9 @@ _QUAT_NORM_TOL = 1e-3
 PathOrFile = Union[str, "os.PathLike[str]", IO[str], IO[bytes]]
 
 
-class TraceError(ValueError):
-    """A malformed trace file; the message names the file, the line (where there is one) and the problem."""
+class TraceError(CsvError):
+    """A malformed trace or log file (a ``ValueError``); the message names the file, the line (where there is one)
+    and the problem."""
 
 
 @dataclass
@@ -107,213 +110,282 @@ class Trace:
         return self.meta.get("source", "")
 
 
-def _name_of(f) -> str:
-    name = getattr(f, "name", None)
-    return str(name) if isinstance(name, (str, os.PathLike)) else "<stream>"
+def read_trace(path_or_file: PathOrFile, *, progress: Optional[Callable[[int, Optional[int]], None]] = None
+               ) -> Trace:
+    """Read a trace file (path, or an open text/binary file). Raises :class:`TraceError` on a malformed trace.
+
+    ``progress(bytes_read, bytes_total)`` (total None when unknown) is called as the file is read, e.g. an
+    :func:`orient.progress.bar`'s ``update_to``.
+    """
+    table = read_trace_table(path_or_file, progress=progress)
+    c = table.columns
+    mag = _group(c, MAG_COLUMNS) if "mx" in c else None
+    quat = _group(c, QUAT_COLUMNS) if "qw" in c else None
+    moving = _moving(c["moving"]) if "moving" in c else None
+    return Trace(t=c.pop("t"), gyr=_group(c, ("gx", "gy", "gz")), acc=_group(c, ("ax", "ay", "az")), mag=mag,
+                 quat=quat, moving=moving, meta=table.meta)
 
 
-def read_trace(path_or_file: PathOrFile) -> Trace:
-    """Read a trace file (path, or an open text/binary file). Raises :class:`TraceError` on a malformed trace."""
-    if isinstance(path_or_file, (str, os.PathLike)):
-        name = os.fspath(path_or_file)
-        try:
-            with open(name, "rb") as f:
-                raw = f.read()
-        except OSError as e:
-            raise TraceError(f"{name}: cannot read: {e.strerror or e}") from None
-    else:
-        name = _name_of(path_or_file)
-        raw = path_or_file.read()
-    if isinstance(raw, bytes):
-        try:
-            text = raw.decode("utf-8-sig")
-        except UnicodeDecodeError as e:
-            line = raw[: e.start].count(b"\n") + 1
-            raise TraceError(f"{name}:{line}: not UTF-8 text ({e.reason})") from None
-    else:
-        text = raw[1:] if raw.startswith("\ufeff") else raw
-    return _parse(text, name)
+def _group(c: Dict[str, np.ndarray], names: Sequence[str]) -> np.ndarray:
+    """Stack columns into an (N, k) array, releasing each column as it is copied (peak: one column extra)."""
+    n = len(c[names[0]])
+    out = np.empty((n, len(names)))
+    for k, nm in enumerate(names):
+        out[:, k] = c.pop(nm)
+    return out
 
 
-def _parse(text: str, name: str) -> Trace:
-    lines = text.splitlines()
-    meta: Dict[str, str] = {}
-    meta_line: Dict[str, int] = {}
-    i = 0
-    n_lines = len(lines)
-    while i < n_lines and lines[i].lstrip().startswith("#"):
-        body = lines[i].lstrip()[1:]
-        if ":" in body:
-            key, value = body.split(":", 1)
-            key = key.strip()
-            if key:
-                if key == "rate_hz" and key in meta and value.strip() != meta[key]:
-                    raise TraceError(f"{name}:{i + 1}: metadata 'rate_hz' given twice with different values "
-                                     f"({meta[key]!r} on line {meta_line[key]}, {value.strip()!r} here)")
-                meta[key] = value.strip()
-                meta_line[key] = i + 1
-        i += 1
-    while i < n_lines and not lines[i].strip():
-        i += 1  # blank lines between metadata and header are harmless
-    if i >= n_lines:
-        raise TraceError(f"{name}:{n_lines if n_lines else 1}: empty trace: no header row")
-    header_lineno = i + 1
-    header = [h.strip() for h in lines[i].split(",")]
-    cols: Dict[str, int] = {}
-    for j, h in enumerate(header):
-        if h in cols:
-            raise TraceError(f"{name}:{header_lineno}: column '{h}' appears twice in the header")
-        if h == "":
-            continue  # an unnamed column is an unknown column
-        cols[h] = j
+def _moving(mv: np.ndarray) -> np.ndarray:
+    return mv == 1.0  # NaN (empty) is 0: not scored
+
+
+def read_trace_table(path_or_file: PathOrFile, *, keep: Optional[Sequence[str]] = None,
+                     progress: Optional[Callable[[int, Optional[int]], None]] = None) -> Table:
+    """Read and check a whole trace like :func:`read_trace`, but return only the ``keep`` columns (default all of
+    the trace's columns) as (N,) arrays in an :class:`orient.csvio.Table` -- for a caller that needs a few columns
+    of a long trace (``orient eval`` needs t, the truth and moving, not the samples)."""
+    checker = _TraceChecks()
+    try:
+        return read_table(path_or_file, header_check=_trace_header, what="trace",
+                          want=lambda header: [c for c in REQUIRED_COLUMNS + OPTIONAL_COLUMNS if c in header],
+                          strict=REQUIRED_COLUMNS + OPTIONAL_COLUMNS, check=checker, keep=keep, progress=progress)
+    except CsvError as e:
+        if isinstance(e, TraceError):
+            raise
+        raise TraceError(str(e)) from None
+
+
+def _trace_header(table: Table) -> None:
+    name, line, cols = table.name, table.header_line, set(table.header)
     missing = [c for c in REQUIRED_COLUMNS if c not in cols]
     if missing:
-        raise TraceError(f"{name}:{header_lineno}: header lacks required column(s) {', '.join(missing)}"
-                         f" (header: {lines[i].strip()!r})")
+        raise TraceError(f"{name}:{line}: header lacks required column(s) {', '.join(missing)}"
+                         f" (header: {','.join(table.header)!r})")
     for group in (MAG_COLUMNS, QUAT_COLUMNS):
         have = [c for c in group if c in cols]
         if have and len(have) != len(group):
-            raise TraceError(f"{name}:{header_lineno}: header has {', '.join(have)} but not "
+            raise TraceError(f"{name}:{line}: header has {', '.join(have)} but not "
                              f"{', '.join(c for c in group if c not in cols)}")
+    meta = table.meta
+    first: Dict[str, tuple] = {}
+    for ln, key, value in table.meta_lines:
+        if key == "rate_hz" and key in first and value != first[key][1]:
+            raise TraceError(f"{name}:{ln}: metadata 'rate_hz' given twice with different values "
+                             f"({first[key][1]!r} on line {first[key][0]}, {value!r} here)")
+        first.setdefault(key, (ln, value))
+    last = {key: ln for ln, key, _ in table.meta_lines}
     if "rate_hz" in meta:
         try:
             rate = float(meta["rate_hz"].split()[0])
         except (ValueError, IndexError):
             rate = math.nan
         if not (math.isfinite(rate) and rate > 0):
-            raise TraceError(f"{name}:{meta_line['rate_hz']}: metadata 'rate_hz: {meta['rate_hz']}' is not a "
+            raise TraceError(f"{name}:{last['rate_hz']}: metadata 'rate_hz: {meta['rate_hz']}' is not a "
                              "positive number")
         meta["rate_hz"] = meta["rate_hz"].split()[0]
     if "frame" in meta and meta["frame"].split()[:1] != ["ENU"]:
         # As the C reader (firmware/app/trace.c): traces are ENU (CONVENTIONS.md); another frame is not converted.
-        raise TraceError(f"{name}:{meta_line['frame']}: metadata frame: '{meta['frame']}' is not supported "
+        raise TraceError(f"{name}:{last['frame']}: metadata frame: '{meta['frame']}' is not supported "
                          "(traces are ENU, CONVENTIONS.md)")
 
-    data = lines[i + 1:]
-    first = i + 2  # line number of data[0]
-    end = len(data)
-    while end > 0 and not data[end - 1].strip():
-        end -= 1  # trailing blank lines
-    data = data[:end]
-    ncol = len(header)
-    n = len(data)
 
-    wanted = list(REQUIRED_COLUMNS) + [c for c in OPTIONAL_COLUMNS if c in cols]
-    if n == 0:
-        values = np.zeros((0, len(wanted)))
-    else:
-        values = _fast_values(data, ncol, [cols[c] for c in wanted])
-        if values is None:
-            # Either malformed (the slow pass raises with the line and the problem) or a form numpy's parser
-            # refuses but the format allows (e.g. a field of blanks): then the slow pass parses it.
-            values = _slow_parse(data, first, ncol, header, name, [cols[c] for c in wanted])
-    by = {c: values[:, k] for k, c in enumerate(wanted)}
+class _TraceChecks:
+    """The row checks of a trace, block by block (the earliest bad row of a block is reported; blocks come in
+    order, so that is the earliest of the file)."""
 
-    # Each check finds its first offending row; the earliest row of all is reported (as a one-pass reader would).
-    problems: List[tuple] = []
+    def __init__(self) -> None:
+        self.prev_t = math.nan
 
-    inf_rows, inf_cols = np.nonzero(np.isinf(values))  # never "not measured", always an error
-    if inf_rows.size:
-        r = int(inf_rows[0])
-        c = wanted[int(inf_cols[0])]  # nonzero is row-major: the first bad row's first bad column
-        problems.append((r, f"column '{c}': infinite value '{data[r].split(',')[cols[c]].strip()}'"))
-    t = by["t"]
-    bad_t = np.nonzero(np.isnan(t))[0]
-    if bad_t.size:
-        problems.append((int(bad_t[0]), "column 't' is empty or nan: every sample needs a time"))
-    if n > 1:
-        step = np.diff(t)
-        back = np.nonzero(step <= 0)[0]  # NaN steps are the missing-time problem above
+    def __call__(self, ch: Chunk) -> None:
+        v = ch.values
+        n = len(ch)
+        if n == 0:
+            return
+        problems: List[tuple] = []
+        for c, a in v.items():
+            bad = np.flatnonzero(np.isinf(a))
+            if bad.size:
+                problems.append((int(bad[0]), 0, f"column '{c}': infinite value '{ch.raw(int(bad[0]), ch.col(c))}'"))
+        t = v["t"]
+        bad_t = np.flatnonzero(np.isnan(t))
+        if bad_t.size:
+            problems.append((int(bad_t[0]), 1, "column 't' is empty or nan: every sample needs a time"))
+        prev = np.empty(n)
+        prev[0] = self.prev_t
+        prev[1:] = t[:-1]
+        back = np.flatnonzero(t <= prev)  # NaN compares False: the missing-time problem above
         if back.size:
-            r = int(back[0]) + 1
-            problems.append((r, f"t = {float(t[r])!r} does not increase (previous row t = {float(t[r - 1])!r})"))
-    for label, group in _GROUPS:
-        if group[0] not in by:
-            continue
-        g = np.stack([by[c] for c in group], axis=1)
-        nan = np.isnan(g)
-        partial = np.nonzero(nan.any(axis=1) & ~nan.all(axis=1))[0]
-        if partial.size:
-            r = int(partial[0])
-            empty = [c for c, e in zip(group, nan[r]) if e]
-            problems.append((r, f"{label} partly measured: {', '.join(empty)} empty or nan but not "
-                                f"{', '.join(c for c, e in zip(group, nan[r]) if not e)}"))
-    quat = None
-    if "qw" in by:
-        quat = np.stack([by[c] for c in QUAT_COLUMNS], axis=1)
-        norm = np.linalg.norm(quat, axis=1)
-        bad = np.nonzero(np.abs(norm - 1.0) > _QUAT_NORM_TOL)[0]  # NaN rows compare False: not measured
-        if bad.size:
-            r = int(bad[0])
-            problems.append((r, f"truth quaternion has norm {norm[r]:.6g}, not 1"))
-    moving = None
-    if "moving" in by:
-        mv = by["moving"]
-        mv = np.where(np.isnan(mv), 0.0, mv)
-        bad = np.nonzero((mv != 0.0) & (mv != 1.0))[0]
-        if bad.size:
-            r = int(bad[0])
-            problems.append((r, f"column 'moving': '{data[r].split(',')[cols['moving']].strip()}' is not 0 or 1"))
-        moving = mv == 1.0
-    if problems:
-        r, msg = min(problems, key=lambda p: p[0])
-        raise TraceError(f"{name}:{first + r}: {msg}")
-    mag = np.stack([by[c] for c in MAG_COLUMNS], axis=1) if "mx" in by else None
-    return Trace(t=t.copy(), gyr=np.stack([by[c] for c in ("gx", "gy", "gz")], axis=1),
-                 acc=np.stack([by[c] for c in ("ax", "ay", "az")], axis=1), mag=mag, quat=quat, moving=moving,
-                 meta=meta)
-
-
-def _fast_values(data: List[str], ncol: int, take: Sequence[int]) -> Optional[np.ndarray]:
-    """Parse all rows at once with numpy's C parser; None when any row is malformed (the slow pass says where)."""
-    counts = [s.count(",") for s in data]
-    if min(counts) != ncol - 1 or max(counts) != ncol - 1:
-        return None
-    if any(not s.strip() or s.lstrip().startswith("#") for s in data):
-        return None
-    # Empty fields -> "nan" with plain replaces (a regex is 4x slower here); ",,," needs the second pass.
-    text = ("\n" + "\n".join(data) + "\n").replace(",\n", ",nan\n").replace("\n,", "\nnan,")
-    text = text.replace(",,", ",nan,").replace(",,", ",nan,")
-    try:
-        arr = np.loadtxt(io.StringIO(text), delimiter=",", comments=None, usecols=list(take), dtype=np.float64,
-                         ndmin=2, encoding=None)
-    except ValueError:
-        return None
-    if arr.shape != (len(data), len(take)):
-        return None
-    return arr
-
-
-def _slow_parse(data: List[str], first: int, ncol: int, header: List[str], name: str,
-                take: Sequence[int]) -> np.ndarray:
-    """Row-by-row parse that names the first bad line and field."""
-    out = np.empty((len(data), len(take)))
-    known = set(REQUIRED_COLUMNS) | set(OPTIONAL_COLUMNS)
-    for k, s in enumerate(data):
-        lineno = first + k
-        if not s.strip():
-            raise TraceError(f"{name}:{lineno}: empty line inside the data")
-        if s.lstrip().startswith("#"):
-            raise TraceError(f"{name}:{lineno}: '#' line after the header (metadata must come first)")
-        fields = s.split(",")
-        if len(fields) != ncol:
-            raise TraceError(f"{name}:{lineno}: {len(fields)} fields, the header has {ncol}")
-        for j, f in enumerate(fields):
-            if header[j] not in known:
-                continue  # unknown columns are ignored whatever they hold
-            v = f.strip()
-            if v == "":
+            r = int(back[0])
+            problems.append((r, 2, f"t = {float(t[r])!r} does not increase (previous row t = {float(prev[r])!r})"))
+        del prev
+        for label, group in _GROUPS:
+            if group[0] not in v:
                 continue
-            try:
-                if "_" in v:  # Python's float() takes "1_0"; strtod and numpy do not, nor does the format
-                    raise ValueError(v)
-                float(v)
-            except ValueError:
-                raise TraceError(f"{name}:{lineno}: column '{header[j]}': {v!r} is not a number") from None
-        for m, j in enumerate(take):
-            v = fields[j].strip()
-            out[k, m] = float(v) if v else math.nan
-    return out
+            nan = [np.isnan(v[c]) for c in group]
+            anyn = np.logical_or.reduce(nan)
+            alln = np.logical_and.reduce(nan)
+            partial = np.flatnonzero(anyn & ~alln)
+            if partial.size:
+                r = int(partial[0])
+                empty = [c for c, e in zip(group, nan) if e[r]]
+                problems.append((r, 3, f"{label} partly measured: {', '.join(empty)} empty or nan but not "
+                                       f"{', '.join(c for c, e in zip(group, nan) if not e[r])}"))
+        if "qw" in v:
+            norm = np.sqrt(v["qw"] ** 2 + v["qx"] ** 2 + v["qy"] ** 2 + v["qz"] ** 2)
+            bad = np.flatnonzero(np.abs(norm - 1.0) > _QUAT_NORM_TOL)  # NaN rows compare False: not measured
+            if bad.size:
+                r = int(bad[0])
+                problems.append((r, 4, f"truth quaternion has norm {norm[r]:.6g}, not 1"))
+        if "moving" in v:
+            mv = v["moving"]
+            bad = np.flatnonzero(~np.isnan(mv) & (mv != 0.0) & (mv != 1.0))
+            if bad.size:
+                r = int(bad[0])
+                problems.append((r, 5, f"column 'moving': '{ch.raw(r, ch.col('moving'))}' is not 0 or 1"))
+        if problems:
+            r, _, msg = min(problems, key=lambda p: (p[0], p[1]))
+            raise TraceError(f"{ch.name}:{ch.first_line + r}: {msg}")
+        self.prev_t = float(t[-1])
+
+
+@dataclass
+class Log:
+    """An ``orient log`` file, ``orientd --replay`` output or any file of the dialect with ``t,qw,qx,qy,qz``.
+
+    ``t`` (N,) and ``quat`` (N, 4, scalar first, body->world ENU; NaN rows where the file has no estimate) always;
+    ``columns`` every numeric column by name as (N,) arrays (``qw`` ... are views of ``quat``), NaN where empty;
+    the groups a log may have as (N, k) arrays, None where the file lacks them: ``rpy`` (roll, pitch, yaw, rad),
+    ``bias`` (bias_gx.. or bx,by,bz, rad/s), ``std`` (std_incl, std_heading or incl_std, heading_std, rad),
+    ``gyr``, ``acc``, ``mag`` (the samples of a log with SAMPLE frames); ``flags`` and ``mode`` (N,) or None.
+    ``meta`` holds the ``#`` metadata; ``path`` the file's name.
+    """
+
+    t: np.ndarray
+    quat: np.ndarray
+    columns: Dict[str, np.ndarray]
+    meta: Dict[str, str] = field(default_factory=dict)
+    path: str = ""
+    first_line: int = 0
+
+    def __len__(self) -> int:
+        return int(self.t.shape[0])
+
+    @property
+    def q(self) -> np.ndarray:
+        """The same as ``quat``."""
+        return self.quat
+
+    def group(self, *alternatives: Sequence[str]) -> Optional[np.ndarray]:
+        """The first of the column groups the file has in full, as an (N, k) array; None if none."""
+        for names in alternatives:
+            if all(c in self.columns for c in names):
+                return np.stack([self.columns[c] for c in names], axis=1)
+        return None
+
+    @property
+    def rpy(self) -> Optional[np.ndarray]:
+        return self.group(("roll", "pitch", "yaw"))
+
+    @property
+    def bias(self) -> Optional[np.ndarray]:
+        return self.group(("bias_gx", "bias_gy", "bias_gz"), ("bx", "by", "bz"))
+
+    @property
+    def std(self) -> Optional[np.ndarray]:
+        return self.group(("std_incl", "std_heading"), ("incl_std", "heading_std"))
+
+    @property
+    def gyr(self) -> Optional[np.ndarray]:
+        return self.group(("gx", "gy", "gz"))
+
+    @property
+    def acc(self) -> Optional[np.ndarray]:
+        return self.group(("ax", "ay", "az"))
+
+    @property
+    def mag(self) -> Optional[np.ndarray]:
+        return self.group(MAG_COLUMNS)
+
+    @property
+    def flags(self) -> Optional[np.ndarray]:
+        return self.columns.get("flags")
+
+    @property
+    def mode(self) -> Optional[np.ndarray]:
+        return self.columns.get("mode")
+
+
+LOG_REQUIRED = ("t",) + QUAT_COLUMNS
+
+
+def read_log(path_or_file: PathOrFile, *, columns: Optional[Sequence[str]] = None,
+             progress: Optional[Callable[[int, Optional[int]], None]] = None) -> Log:
+    """Read a log or estimate file: ``orient log`` output, ``orientd --replay`` output, a trace with truth.
+
+    Columns are found by name; ``t,qw,qx,qy,qz`` are required and must be numbers (``t`` finite and increasing, a
+    quaternion given whole or not at all); any other column that holds text is left out. ``columns`` limits what is
+    kept (``t`` and the quaternion always are), to save memory on long logs. Raises :class:`TraceError` naming the
+    file and line.
+    """
+    checker = _LogChecks()
+    keep = None if columns is None else list(dict.fromkeys(LOG_REQUIRED + tuple(columns)))
+
+    def want(header: List[str]) -> List[str]:
+        named = [h for h in header if h]
+        return named if keep is None else [c for c in named if c in keep]
+
+    try:
+        table = read_table(path_or_file, header_check=_log_header, want=want, strict=LOG_REQUIRED, check=checker,
+                           what="log", progress=progress)
+    except CsvError as e:
+        if isinstance(e, TraceError):
+            raise
+        raise TraceError(str(e)) from None
+    c = table.columns
+    n = table.rows
+    quat = np.empty((n, 4))
+    for k, nm in enumerate(QUAT_COLUMNS):
+        quat[:, k] = c[nm]
+        c[nm] = quat[:, k]
+    return Log(t=c["t"], quat=quat, columns=c, meta=table.meta, path=table.name, first_line=table.first_line)
+
+
+def _log_header(table: Table) -> None:
+    missing = [c for c in LOG_REQUIRED if c not in table.header]
+    if missing:
+        raise TraceError(f"{table.name}:{table.header_line}: header lacks column(s) {', '.join(missing)}"
+                         f" (a log needs {','.join(LOG_REQUIRED)})")
+
+
+class _LogChecks:
+    def __init__(self) -> None:
+        self.prev_t = math.nan
+
+    def __call__(self, ch: Chunk) -> None:
+        v = ch.values
+        n = len(ch)
+        if n == 0:
+            return
+        t = v["t"]
+        problems: List[tuple] = []
+        bad = np.flatnonzero(~np.isfinite(t))
+        if bad.size:
+            problems.append((int(bad[0]), "column 't' is empty or not finite"))
+        prev = np.empty(n)
+        prev[0] = self.prev_t
+        prev[1:] = t[:-1]
+        back = np.flatnonzero(t <= prev)
+        if back.size:
+            r = int(back[0])
+            problems.append((r, f"t does not increase ({prev[r]:.9g} then {t[r]:.9g})"))
+        nan = [np.isnan(v[c]) for c in QUAT_COLUMNS]
+        partial = np.flatnonzero(np.logical_or.reduce(nan) & ~np.logical_and.reduce(nan))
+        if partial.size:
+            problems.append((int(partial[0]), "quaternion partly empty"))
+        if problems:
+            r, msg = min(problems, key=lambda p: p[0])
+            raise TraceError(f"{ch.name}:{ch.first_line + r}: {msg}")
+        self.prev_t = float(t[-1])
 
 
 def _fmt_block(a: np.ndarray, fmt: str) -> List[str]:

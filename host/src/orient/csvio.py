@@ -1,0 +1,492 @@
+"""The one reader of Orient's CSV dialect: trace files, ``orient log`` files and ``orientd --replay`` output.
+
+The dialect (../shared/CONVENTIONS.md, "Trace files"): UTF-8 (a BOM is skipped), LF or CRLF line ends; ``#`` lines
+before the header carry ``key: value`` metadata (a ``#`` line without a key is a comment); one header row of column
+names; then one row per sample, fields separated by ``,``, every row as many fields as the header. An empty field or
+``nan`` (any case) means "not measured". Blank lines are allowed only at the end of the file.
+
+:func:`read_table` is the shared machinery behind :func:`orient.trace.read_trace` and :func:`orient.trace.read_log`.
+It reads the file in chunks of whole lines (``CHUNK_BYTES``), so the memory it needs beyond its result is bounded,
+and each chunk goes through a vectorized numpy tokenizer and number parser (no Python per field):
+
+- separators are found with one vectorized pass; the field count of every row is checked at once;
+- each field's first 16 bytes are gathered as one 16-byte word; the characters are classified into bit masks
+  (digits, ``.``, ``e``, sign) with 16-bit lookup tables, which checks the grammar ``[+-]digits[.digits][e[+-]d{1,3}]``;
+- the mantissa digits are gathered right-aligned, the decimal point squeezed out, and eight digits at a time turned
+  into an integer with the SWAR multiply-shift steps (as in simdjson / fast_float);
+- the value is ``M * 10**E`` computed in float64 only where that is exact before the one rounding (Clinger's fast
+  path: at most 15 significant digits, ``|E| <= 22``), so every value equals what ``float()`` gives.
+
+Everything else -- an empty field, ``nan``, ``inf``, a field with blanks, 16 or more significant digits (round-trip
+``repr`` output), text -- is converted by ``float()`` one field at a time, and only a chunk whose rows do not have the
+header's field count (or hold a blank or ``#`` line) is re-read line by line to name the first bad line and what is
+wrong with it. Errors are :class:`CsvError` (a ``ValueError``) naming ``file:line`` and the problem.
+"""
+from __future__ import annotations
+
+import io
+import math
+import os
+from dataclasses import dataclass, field
+from typing import IO, Callable, Dict, List, Optional, Sequence, Tuple, Union
+
+import numpy as np
+
+__all__ = ["CsvError", "Table", "Chunk", "read_table", "parse_numbers", "CHUNK_BYTES"]
+
+CHUNK_BYTES = 2 << 20
+"""Bytes of whole lines parsed at a time (small enough for the temporaries to stay in cache; they are about
+12x this)."""
+
+PathOrFile = Union[str, "os.PathLike[str]", IO[str], IO[bytes]]
+
+
+class CsvError(ValueError):
+    """A malformed CSV file; the message names the file, the line (where there is one) and the problem."""
+
+
+# ------------------------------------------------------------------------------------------------ lookup tables
+def _tables():
+    idx = np.arange(1 << 16, dtype=np.uint32)
+    pop = np.zeros(1 << 16, dtype=np.uint8)
+    for k in range(16):
+        pop += ((idx >> k) & 1).astype(np.uint8)
+    ctz = np.full(1 << 16, 16, dtype=np.uint8)  # index of the lowest set bit; 16 for none
+    for k in range(15, -1, -1):
+        ctz[((idx >> k) & 1) == 1] = k
+    low = np.array([(1 << k) - 1 for k in range(17)], dtype=np.uint16)  # bits below k
+    # 128-bit lane masks as (lo, hi) uint64 words: lanes 0..q inclusive (q = 16: none), and lanes >= 16 - n.
+    upto = np.zeros((17, 2), dtype=np.uint64)
+    for q in range(16):
+        m = (1 << (8 * (q + 1))) - 1
+        upto[q] = (m & 0xFFFFFFFFFFFFFFFF, m >> 64)
+    tail = np.zeros((17, 2), dtype=np.uint64)
+    for n in range(17):
+        m = ((1 << 128) - 1) ^ ((1 << (8 * (16 - n))) - 1)
+        tail[n] = (m & 0xFFFFFFFFFFFFFFFF, m >> 64)
+    pow10 = np.array([10.0 ** k for k in range(23)])
+    return pop, ctz, low, upto, tail, pow10
+
+
+_POP, _CTZ, _LOW, _UPTO, _TAIL, _POW10 = _tables()
+_UPTO16 = _UPTO.view("V16").reshape(17)  # one 16-byte item per row: a 1-D take is much faster than a 2-D one
+_TAIL16 = _TAIL.view("V16").reshape(17)
+_SIGN = np.array([1.0, -1.0])
+_M1 = np.uint64(0x0F0F0F0F0F0F0F0F)
+_M2 = np.uint64(0x00FF00FF00FF00FF)
+_M3 = np.uint64(0x0000FFFF0000FFFF)
+_K1, _K2, _K3 = np.uint64(2561), np.uint64(6553601), np.uint64(42949672960001)
+_S8, _S16, _S32, _S56 = np.uint64(8), np.uint64(16), np.uint64(32), np.uint64(56)
+_E8 = np.uint64(10 ** 8)
+PAD = 16  # bytes of padding before and after a chunk, so 16-byte gathers never leave the buffer
+
+
+def _eight_digits(w: np.ndarray) -> np.ndarray:
+    """SWAR: eight digit values (0..9, one per byte, first byte most significant) to their integer."""
+    w = ((w & _M1) * _K1) >> _S8
+    w = ((w & _M2) * _K2) >> _S16
+    return ((w & _M3) * _K3) >> _S32
+
+
+def _pack(grid_bool: np.ndarray) -> np.ndarray:
+    """(F, 16) bools -> (F,) uint16 bit masks, bit k = column k."""
+    return np.packbits(grid_bool.reshape(-1), bitorder="little").view(np.uint16)
+
+
+def parse_numbers(buf: np.ndarray, starts: np.ndarray, lengths: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+    """Parse the decimal numbers ``buf[starts[i] : starts[i] + lengths[i]]``.
+
+    ``buf`` is a uint8 array with at least ``PAD`` bytes before the first field and after the last one. Returns
+    (values, slow): float64 values, exact (equal to ``float()`` of the text), 0-length fields NaN; ``slow`` the
+    indices of the fields this vectorized parser does not take (their values are undefined: convert them with
+    ``float()``). It takes ``[+-]digits[.digits][(e|E)[+-]d{1,3}]`` of at most 16 characters and 15 mantissa
+    digits whose value is exact by Clinger's fast path (decimal exponent within +-22).
+    """
+    n = len(starts)
+    values = np.empty(n, dtype=np.float64)
+    if n == 0:
+        return values, np.zeros(0, dtype=np.int64)
+    words = np.ndarray((len(buf) - 15,), dtype="V16", buffer=buf, strides=(1,))
+    g = words[starts].view(np.uint8).reshape(n, 16)
+    ln = np.minimum(lengths, 16).astype(np.uint8)
+    inside = _LOW[ln]
+    dig = _pack((g - np.uint8(48)) < 10)
+    dot = _pack(g == 46)
+    exp = _pack((g | np.uint8(32)) == 101)
+    neg = _pack(g == 45)
+    sgn = _pack(g == 43) | neg
+    del g
+    dig &= inside
+    dot &= inside
+    exp &= inside
+    neg &= inside
+    sgn &= inside
+    ok = (dig | dot | exp | sgn) == inside
+    ok &= (lengths <= 16) & (ln > 0)
+    ok &= ((dot & (dot - np.uint16(1))) | (exp & (exp - np.uint16(1)))) == 0  # at most one '.' and one 'e'
+    e_pos = np.minimum(_CTZ[exp], ln)          # mantissa end (the field end without an exponent)
+    mant = _LOW[e_pos]
+    ok &= (sgn & ~(np.uint16(1) | (exp << np.uint16(1)))) == 0  # a sign first or right after the 'e'
+    ok &= (dot & ~mant) == 0
+    nd = _POP[dig & mant]
+    ok &= (nd > 0) & (nd <= 15)
+    dot_pos = np.minimum(_CTZ[dot], e_pos)    # no '.': a virtual one at the mantissa end
+    nf = e_pos.astype(np.int16) - dot_pos.astype(np.int16) - 1
+    np.maximum(nf, 0, out=nf)                 # digits after the point
+    e10 = -nf
+    has_exp = np.flatnonzero((exp != 0) & ok)
+    if len(has_exp):
+        # At most three exponent digits, at the end of the field; its sign right after the 'e'.
+        k = has_exp
+        ne = _POP[dig[k] & ~mant[k]].astype(np.int16)
+        end = starts[k] + lengths[k]
+        d1 = buf[end - 1].astype(np.int16) - 48
+        d2 = np.where(ne >= 2, buf[end - 2].astype(np.int16) - 48, 0)
+        d3 = np.where(ne >= 3, buf[end - 3].astype(np.int16) - 48, 0)
+        ea = d1 + 10 * d2 + 100 * d3
+        eneg = (neg[k] >> (e_pos[k].astype(np.uint16) + np.uint16(1))) & np.uint16(1)
+        e10[k] += np.where(eneg != 0, -ea, ea)
+        ok[k] &= (ne >= 1) & (ne <= 3)
+    ok &= (e10 >= -22) & (e10 <= 22)
+    # Mantissa: the 16 bytes ending at the mantissa's end, the lanes left of the '.' moved up one lane (the point
+    # squeezed out), the digit lanes kept, eight digits at a time to an integer.
+    w = words[starts + e_pos - 16].view(np.uint64).reshape(n, 2)
+    sh = w << _S8
+    sh[:, 1] |= w[:, 0] >> _S56
+    keep = _UPTO16[dot_pos.astype(np.int16) - e_pos + 16].view(np.uint64).reshape(n, 2)
+    w &= ~keep
+    sh &= keep
+    w |= sh
+    del sh, keep
+    w &= _TAIL16[nd].view(np.uint64).reshape(n, 2)
+    w &= _M1
+    w = _eight_digits(w)
+    m = w[:, 0] * _E8 + w[:, 1]
+    del w
+    v = m.astype(np.float64)
+    scale = _POW10[np.minimum(np.abs(e10), 22)]
+    np.divide(v, scale, out=values, where=e10 <= 0)
+    np.multiply(v, scale, out=values, where=e10 > 0)
+    np.negative(values, out=values, where=(neg & np.uint16(1)) != 0)
+    values[ln == 0] = np.nan
+    slow = np.flatnonzero(~ok & (ln > 0))
+    return values, slow
+
+
+def _float_or_none(text: str) -> Optional[float]:
+    """float() of a field as the dialect allows it: blanks around it ignored, empty = NaN, no '_' digit groups."""
+    v = text.strip()
+    if v == "":
+        return math.nan
+    if "_" in v:  # Python's float() takes "1_0"; strtod and numpy do not, nor does the format
+        return None
+    try:
+        return float(v)
+    except ValueError:
+        return None
+
+
+# ------------------------------------------------------------------------------------------------ the reader
+@dataclass
+class Chunk:
+    """One parsed block of rows, handed to the ``check`` callback of :func:`read_table` before it is stored."""
+
+    name: str                           # the file's name (for messages)
+    first_line: int                     # file line number of row 0
+    values: Dict[str, np.ndarray]       # parsed column name -> (rows,) float64, NaN where empty
+    _index: Dict[str, int] = field(default_factory=dict)  # column name -> header index
+    _data: bytes = b""
+    _ends: Optional[np.ndarray] = None  # (rows, ncol) separator positions
+
+    def __len__(self) -> int:
+        return 0 if self._ends is None else int(self._ends.shape[0])
+
+    def col(self, name: str) -> int:
+        """Header index of a column."""
+        return self._index[name]
+
+    def raw(self, row: int, col: int) -> str:
+        """The text of field ``col`` (header index) on ``row``, blanks stripped (for messages)."""
+        e = self._ends
+        start = 0 if (row == 0 and col == 0) else int(e[row, col - 1] + 1 if col else e[row - 1, -1] + 1)
+        return self._data[start:int(e[row, col])].decode("utf-8", "replace").strip()
+
+
+@dataclass
+class Table:
+    """What :func:`read_table` read: metadata, header and the kept columns."""
+
+    name: str
+    meta: Dict[str, str]
+    meta_lines: List[Tuple[int, str, str]]   # (line, key, value) of every metadata line, in order
+    header: List[str]
+    header_line: int
+    columns: Dict[str, np.ndarray] = field(default_factory=dict)  # name -> (N,) float64
+    rows: int = 0
+    first_line: int = 0                      # line number of the first data row
+    text_columns: List[str] = field(default_factory=list)  # lenient columns dropped because they hold text
+
+
+class _Source:
+    """Bytes of a path or an open file, in blocks; the file's size where known (for progress)."""
+
+    def __init__(self, path_or_file: PathOrFile, name: Optional[str]):
+        self.close = False
+        self.size: Optional[int] = None
+        if isinstance(path_or_file, (str, os.PathLike)):
+            self.name = name or os.fspath(path_or_file)
+            try:
+                self.f: IO = open(os.fspath(path_or_file), "rb")
+            except OSError as e:
+                raise CsvError(f"{self.name}: cannot read: {e.strerror or e}") from None
+            self.close = True
+            try:
+                self.size = os.fstat(self.f.fileno()).st_size
+            except OSError:
+                self.size = None
+        else:
+            nm = getattr(path_or_file, "name", None)
+            self.name = name or (str(nm) if isinstance(nm, (str, os.PathLike)) else "<stream>")
+            f = path_or_file
+            if isinstance(f, io.TextIOBase) and hasattr(f, "buffer"):
+                try:
+                    f = f.buffer  # sys.stdin and files opened in text mode: read their bytes
+                except (AttributeError, ValueError):
+                    pass
+            self.f = f
+
+    def read(self, n: int) -> bytes:
+        try:
+            got = self.f.read(n)
+        except OSError as e:
+            raise CsvError(f"{self.name}: cannot read: {e.strerror or e}") from None
+        if isinstance(got, str):
+            got = got.encode("utf-8", "surrogatepass")
+        return got
+
+    def done(self) -> None:
+        if self.close:
+            self.f.close()
+
+
+def _normalize(block: bytes) -> bytes:
+    if b"\r" in block:
+        block = block.replace(b"\r\n", b"\n").replace(b"\r", b"\n")
+    return block
+
+
+def _check_utf8(block: bytes, name: str, first_line: int) -> None:
+    if not block.isascii():
+        try:
+            block.decode("utf-8")
+        except UnicodeDecodeError as e:
+            line = first_line + block[: e.start].count(b"\n")
+            raise CsvError(f"{name}:{line}: not UTF-8 text ({e.reason})") from None
+
+
+def read_table(path_or_file: PathOrFile, *, name: Optional[str] = None,
+               header_check: Optional[Callable[[Table], None]] = None,
+               want: Optional[Callable[[List[str]], Sequence[str]]] = None,
+               strict: Sequence[str] = (), check: Optional[Callable[[Chunk], None]] = None,
+               keep: Optional[Sequence[str]] = None, progress: Optional[Callable[[int, Optional[int]], None]] = None,
+               what: str = "file", chunk_bytes: int = CHUNK_BYTES) -> Table:
+    """Read a CSV file of the dialect.
+
+    ``header_check(table)`` runs on the metadata and header (raise :class:`CsvError` to refuse them);
+    ``want(header)`` names the columns to parse (default: all named ones); of those, the ``strict`` ones must hold
+    numbers everywhere (else an error naming the line), a lenient one that holds text is dropped (listed in
+    ``text_columns``). ``check(chunk)`` sees every block of parsed rows, in order (raise to refuse a row); ``keep``
+    names the parsed columns the result holds (default: all parsed), so a caller can check more columns than it
+    keeps in memory. ``progress(bytes_done, bytes_total)`` is called after each block. ``what`` names the kind of
+    file in the message for a file without a header ("empty trace: no header row").
+    """
+    src = _Source(path_or_file, name)
+    try:
+        return _read(src, header_check, want, strict, check, keep, progress, what, chunk_bytes)
+    finally:
+        src.done()
+
+
+def _read(src: _Source, header_check, want, strict, check, keep, progress, what, chunk_bytes) -> Table:
+    name = src.name
+    # The head: metadata lines and the header row (read until a non-'#', non-blank line is complete).
+    raw = b""
+    at_eof = False
+    header_at = None
+    while True:
+        if raw.startswith(b"\xef\xbb\xbf"):
+            raw = raw[3:]
+        if not at_eof and (not raw or raw.endswith(b"\r")):
+            lines = []
+        else:
+            lines = _normalize(raw).split(b"\n")
+        complete = lines if at_eof else lines[:-1]
+        header_at = next((k for k, ln in enumerate(complete) if ln.strip() and not ln.lstrip().startswith(b"#")),
+                         None)
+        if header_at is not None or at_eof:
+            break
+        more = src.read(1 << 16)
+        if not more:
+            at_eof = True
+        raw += more
+    done_bytes = len(raw)
+    head_lines = complete[: header_at + 1] if header_at is not None else complete
+    head_bytes = b"\n".join(head_lines)
+    _check_utf8(head_bytes, name, 1)
+    text_lines = head_bytes.decode("utf-8").split("\n")
+    if header_at is None:
+        n_lines = len(text_lines) - (1 if text_lines and text_lines[-1] == "" else 0)
+        raise CsvError(f"{name}:{max(n_lines, 1)}: empty {what}: no header row")
+    meta: Dict[str, str] = {}
+    meta_lines: List[Tuple[int, str, str]] = []
+    for k, ln in enumerate(text_lines[:header_at]):
+        body = ln.strip()
+        if body.startswith("#") and ":" in body:
+            key, value = body[1:].split(":", 1)
+            key = key.strip()
+            if key:
+                meta[key] = value.strip()
+                meta_lines.append((k + 1, key, value.strip()))
+    header_line = header_at + 1
+    header = [h.strip().strip('"').strip() for h in text_lines[header_at].split(",")]
+    table = Table(name, meta, meta_lines, header, header_line)
+    seen: Dict[str, int] = {}
+    for j, h in enumerate(header):
+        if h and h in seen:
+            raise CsvError(f"{name}:{header_line}: column '{h}' appears twice in the header")
+        seen[h] = j
+    if header_check is not None:
+        header_check(table)
+    names = [h for h in header if h] if want is None else list(want(header))
+    cols = [seen[c] for c in names]
+    order = sorted(range(len(cols)), key=lambda i: cols[i])
+    names = [names[i] for i in order]
+    cols = [cols[i] for i in order]
+    strict_set = set(strict)
+    keep_set = set(names if keep is None else keep)
+    ncol = len(header)
+    table.first_line = header_line + 1
+
+    out: Dict[str, List[np.ndarray]] = {c: [] for c in names if c in keep_set}
+    text_cols: set = set()
+    pending = b"\n".join(lines[header_at + 1:])  # normalized bytes after the header row
+    line_no = header_line + 1                    # file line number of pending's first line
+    rows_total = 0
+    need_more = False
+    while True:
+        while not at_eof and (need_more or len(pending) < chunk_bytes):
+            more = src.read(chunk_bytes)
+            need_more = False
+            if not more:
+                at_eof = True
+                break
+            done_bytes += len(more)
+            pending += more
+        if at_eof:
+            block, pending = _normalize(pending), b""
+        else:
+            cut = pending.rfind(b"\n") + 1
+            if cut == 0:
+                need_more = True
+                continue
+            block, pending = _normalize(pending[:cut]), pending[cut:]
+        body = block.rstrip()
+        if body:
+            _check_utf8(body, name, line_no)
+            vals, nrows, ends, data = _parse_block(body + b"\n", line_no, ncol, header, names, cols, strict_set,
+                                                   text_cols, name)
+            if check is not None:
+                check(Chunk(name, line_no, vals, seen, data, ends))
+            for c in out:
+                if c not in text_cols:
+                    out[c].append(vals[c])
+            del vals, ends, data
+            rows_total += nrows
+            line_no += nrows
+        if progress is not None:
+            progress(done_bytes, src.size)
+        if at_eof:
+            break
+        # Blank lines at the end of a block: an error only if more data follows them, so they go back in front
+        # of the rest (the next block then starts with them and the row pass names the first one).
+        tail = block[len(body):]
+        held = tail[tail.find(b"\n") + 1:] if body else tail
+        if held:
+            pending = held + pending
+            need_more = not body  # a block of blank lines only: read on, or this would never end
+    table.rows = rows_total
+    for c, parts in out.items():
+        if c in text_cols:
+            continue
+        table.columns[c] = parts[0] if len(parts) == 1 else (np.concatenate(parts) if parts else np.zeros(0))
+        parts.clear()
+    table.text_columns = [c for c in names if c in text_cols]
+    return table
+
+
+def _parse_block(data: bytes, first_line: int, ncol: int, header: List[str], names: List[str], cols: List[int],
+                 strict: set, text_cols: set, name: str):
+    """Parse a block of whole lines (ending with LF); returns ({name: (rows,) values}, rows, ends, data)."""
+    b = np.frombuffer(data, dtype=np.uint8)
+    nrows = data.count(b"\n")
+    sep = np.flatnonzero((b == 44) | (b == 10))
+    if len(sep) != nrows * ncol or not (b[sep[ncol - 1::ncol]] == 10).all():
+        _row_by_row(data, first_line, ncol, header, name, strict)
+        raise CsvError(f"{name}:{first_line}: malformed rows")  # not reached: the row pass names the line
+    ends = sep.reshape(nrows, ncol)
+    del sep
+    buf = np.zeros(len(data) + 2 * PAD, dtype=np.uint8)
+    buf[PAD:PAD + len(data)] = b
+    k = len(cols)
+    if k == 0:
+        return {}, nrows, ends, data
+    e = ends[:, cols]
+    s = np.empty_like(e)
+    for m, j in enumerate(cols):
+        if j == 0:
+            s[0, m] = 0
+            s[1:, m] = ends[:-1, -1] + 1
+        else:
+            s[:, m] = ends[:, j - 1] + 1
+    lengths = (e - s).ravel()
+    starts = s.ravel() + PAD
+    del s, e
+    vals, slow = parse_numbers(buf, starts, lengths)
+    del buf
+    if len(slow):
+        bad: List[int] = []
+        for f in slow.tolist():
+            st = int(starts[f]) - PAD
+            v = _float_or_none(data[st:st + int(lengths[f])].decode("utf-8", "replace"))
+            if v is None:
+                bad.append(f)
+                vals[f] = math.nan
+            else:
+                vals[f] = v
+        for f in bad:
+            c = names[f % k]
+            if c in strict:
+                r = f // k
+                st = int(starts[f]) - PAD
+                raw = data[st:st + int(lengths[f])].decode("utf-8", "replace").strip()
+                raise CsvError(f"{name}:{first_line + r}: column '{c}': {raw!r} is not a number")
+            text_cols.add(c)
+    vals = vals.reshape(nrows, k)
+    return {c: vals[:, m].copy() for m, c in enumerate(names)}, nrows, ends, data
+
+
+def _row_by_row(data: bytes, first_line: int, ncol: int, header: List[str], name: str, strict: set) -> None:
+    """Name the first bad line of a block whose rows do not all have the header's field count."""
+    text = data.decode("utf-8", "replace")
+    for k, s in enumerate(text.split("\n")[:-1]):
+        lineno = first_line + k
+        if not s.strip():
+            raise CsvError(f"{name}:{lineno}: empty line inside the data")
+        if s.lstrip().startswith("#"):
+            raise CsvError(f"{name}:{lineno}: '#' line after the header (metadata must come first)")
+        fields = s.split(",")
+        if len(fields) != ncol:
+            raise CsvError(f"{name}:{lineno}: {len(fields)} fields, the header has {ncol}")
+        for j, f in enumerate(fields):
+            if header[j] in strict and _float_or_none(f) is None:
+                raise CsvError(f"{name}:{lineno}: column '{header[j]}': {f.strip()!r} is not a number")
