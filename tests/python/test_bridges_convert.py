@@ -198,3 +198,31 @@ def test_output_format_needed(tmp_path, capsys):
     if pytest.importorskip("rosbags"):
         assert main(["convert", str(src), "-o", str(bag), "--format", "ros2"]) == 1
         assert "exists" in capsys.readouterr().err
+
+
+def test_log_format_mcap_live(log_csv, tmp_path, capsys):
+    """orient log straight to MCAP: the same rows as the CSV log of the same stream, plus the STATUS frames."""
+    pytest.importorskip("mcap.reader", reason="the 'mcap' package is not installed")
+    from mcap.reader import make_reader
+
+    cap = tmp_path / "cap.bin"
+    cap.write_bytes(_stream())
+    out = tmp_path / "live.mcap"
+    assert main(["log", "-i", str(cap), "-o", str(out), "-q"]) == 0  # format from the suffix
+    assert not (tmp_path / "live.mcap.part").exists()
+    assert "240 rows in" in capsys.readouterr().err
+    assert main(["log", "-i", str(cap), "-o", str(out), "-q", "--format", "mcap"]) == 1  # exists: refused
+    c = _cols(log_csv)
+    by_topic = {}
+    with open(out, "rb") as f:
+        for _, ch, m in make_reader(f).iter_messages():
+            by_topic.setdefault(ch.topic, []).append(json.loads(m.data))
+    assert len(by_topic["/tf"]) == N and len(by_topic["/orient/estimate"]) == N
+    q = np.stack([c[k] for k in ("qw", "qx", "qy", "qz")], axis=1)
+    # the live file has the frames' float32 values exactly, the CSV 9 significant digits of them
+    assert np.allclose([[m["rotation"][k] for k in "wxyz"] for m in by_topic["/tf"]], q, rtol=1e-8, atol=1e-9)
+    assert [m["seq"] for m in by_topic["/orient/estimate"]] == [int(s) for s in c["seq"]]
+    assert [m["segment"] for m in by_topic["/orient/estimate"]] == [0] * N
+    status = by_topic["/orient/status"]
+    assert [s["uptime_ms"] for s in status] == [2000, 2500, 3000]
+    assert all(s["timestamp"]["sec"] * 1000 + s["timestamp"]["nsec"] // 10**6 == s["uptime_ms"] for s in status)

@@ -53,8 +53,8 @@ def _recording(d, platform):
     mt = np.concatenate([[T0 - 50_000_000], gt[::2] - 1_000_000])
     _csv(d / "Magnetometer.csv", mt, [(20.0 + k, 1.0, -40.0) for k in range(len(mt))])
     (d / "Orientation.csv").write_text("time,seconds_elapsed,qz,qy,qx,qw,roll,pitch,yaw\n")
-    (d / "metadata.csv").write_text("version,device name,recording time,platform\n"
-                                    f"3,test phone,2023-10-28_13-52-24,{'Android' if platform == 'android' else 'iOS'}\n")
+    name = "Android" if platform == "android" else "iOS"
+    (d / "metadata.csv").write_text(f"version,device name,recording time,platform\n3,test phone,2023-10-28,{name}\n")
     return gt
 
 

@@ -84,6 +84,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--force", "-f", action="store_true", help="overwrite an existing FILE (and a stale FILE.part)")
     p.add_argument("--on-restart", choices=("continue", "stop"), default="continue",
                    help="a device restart: continue in the same file as a new segment (default), or stop (exit 7)")
+    p.add_argument("--format", choices=("csv", "mcap"), help="file format (default: mcap for an .mcap name, else "
+                   "csv); see docs/BRIDGES.md")
+    p.add_argument("--mqtt", metavar="mqtt://HOST[:PORT]/TOPIC",
+                   help="also publish every row (TOPIC/row) and STATUS (TOPIC/status) as JSON (docs/BRIDGES.md)")
+    p.add_argument("--mqtt-buffer", type=_count, default=20000, metavar="N",
+                   help="messages kept while the broker is away (default 20000; beyond: oldest dropped, counted)")
+    p.add_argument("--mqtt-wait", type=float, default=5.0, metavar="S",
+                   help="seconds to wait at the end for the broker to take the rest (default 5)")
 
     p = sub.add_parser("convert", help="a log as MCAP or a ROS 2 bag",
                        description="Convert an orient log (or orientd --replay output) to MCAP (Foxglove, "
@@ -175,6 +183,28 @@ def open_bus(spec: str):
     except ImportError:
         raise OSError("smbus2 is not installed (pip install smbus2)") from None
     return SMBus(int(spec) if spec.isdigit() else spec)
+
+
+def _check_bridges(args) -> Optional[str]:
+    """orient log --format mcap / --mqtt: what cannot work, said before the port is opened."""
+    if args.format == "mcap" or (args.format is None and args.output.lower().endswith(".mcap")):
+        from orient.convert import ConvertError
+        from orient.mcapio import _mcap
+
+        try:
+            _mcap()
+        except ConvertError as e:
+            return str(e)
+    if args.mqtt:
+        from orient.mqtt import MqttError, parse_url
+
+        try:
+            parse_url(args.mqtt)
+        except MqttError as e:
+            return str(e)
+        if not args.mqtt_wait >= 0:
+            return f"--mqtt-wait {args.mqtt_wait}: expected seconds >= 0"
+    return None
 
 
 def _size(v: str) -> tuple:
@@ -283,6 +313,10 @@ def _run(args) -> int:
         except OutputError as e:
             print(f"orient log: {e}", file=sys.stderr)
             return 1
+        bad = _check_bridges(args)
+        if bad:
+            print(f"orient log: {bad}", file=sys.stderr)
+            return 1
     link, code = _open_link(args)
     if link is None:
         return code
@@ -293,8 +327,21 @@ def _run(args) -> int:
     if cmd == "log":
         from orient.log import run_log
 
-        return run_log(link, args.output, args.duration, args.count, quiet=args.quiet, force=args.force,
-                       on_restart=args.on_restart)
+        sinks, writer_class = [], None
+        if args.format == "mcap" or (args.format is None and args.output.lower().endswith(".mcap")):
+            from orient.mcapio import McapLogWriter as writer_class
+        if args.mqtt:
+            from orient.mqtt import Publisher
+
+            sinks.append(Publisher(args.mqtt, args.mqtt_buffer, args.mqtt_wait))
+        rc = run_log(link, args.output, args.duration, args.count, quiet=args.quiet, force=args.force,
+                     on_restart=args.on_restart, sinks=sinks, writer_class=writer_class)
+        for sk in sinks:  # a message the broker never got is data lost (exit 5), unless worse already happened
+            if sk.close() and rc == 0:
+                from orient.link import EXIT_DATA_LOST
+
+                rc = EXIT_DATA_LOST
+        return rc
     if cmd == "send":
         from orient.send import run_send
 

@@ -47,6 +47,8 @@ ALIASES = {"bx": "bias_gx", "by": "bias_gy", "bz": "bias_gz", "incl_std": "std_i
 ROW_KEYS = ("t", "host_time", "seq", "qw", "qx", "qy", "qz", "roll", "pitch", "yaw", "bias_gx", "bias_gy", "bias_gz",
             "std_incl", "std_heading", "flags", "mode", "gx", "gy", "gz", "ax", "ay", "az", "mx", "my", "mz")
 
+EXTRA_KEYS = ("device_t", "host_mono", "segment", "invalid")  # kept where the log has them
+
 
 class ConvertError(ValueError):
     """A log that cannot be converted, or a bad output; the message names the file (and line) and the problem."""
@@ -97,6 +99,7 @@ def read_log(path: str) -> Log:
     for name, a in est.columns.items():
         cols.setdefault(ALIASES.get(name, name), a)
     out = {k: (cols[k] if k in cols else np.full(n, math.nan)) for k in ROW_KEYS}
+    out.update({k: cols[k] for k in EXTRA_KEYS if k in cols})
     log = Log(os.fspath(path), out, meta, header_line + 1)
     _check(log)
     return log
@@ -236,20 +239,25 @@ def estimate_message(r: Dict[str, float]) -> Optional[Dict]:
         "std_incl": _num(r, "std_incl"), "std_heading": _num(r, "std_heading"),
         "flags": flags, "flag_names": flag_names(flags) if flags is not None else None,
         "mode": mode, "mode_name": MODE_NAMES.get(mode) if mode is not None else None,
+        "segment": int(r["segment"]) if _has(r, "segment") else None,
+        "device_t": _num(r, "device_t"),
     }
 
 
+INT_KEYS = ("seq", "flags", "mode", "segment", "invalid")
+
+
 def row_payload(r: Dict[str, float]) -> Dict:
-    """The row as one flat JSON object: every log column by name, null where empty (the MQTT payload)."""
+    """The row as one flat JSON object: every log column by name (orient.log.COLUMNS order), null where empty
+    (the MQTT payload)."""
     out: Dict = {"type": "row"}
-    for k in ROW_KEYS:
-        v = r.get(k)
-        if v is None or (isinstance(v, float) and math.isnan(v)):
+    for k, v in r.items():
+        if v is None or (isinstance(v, float) and not math.isfinite(v)):
             out[k] = None
-        elif k in ("seq", "flags", "mode"):
+        elif k in INT_KEYS:
             out[k] = int(v)
         else:
-            out[k] = v
+            out[k] = float(v)
     return out
 
 
@@ -259,15 +267,18 @@ def status_payload(host_t: float, s) -> Dict:
     for k in ("uptime_ms", "sample_rate_hz", "output_rate_hz", "samples", "dropped_samples", "missed_interrupts",
               "tx_dropped_frames", "cmd_crc_errors", "cmd_rejected", "bus_errors", "est_flags", "mode",
               "streaming"):
-        out[k] = getattr(s, k)
+        v = getattr(s, k)
+        out[k] = v if not isinstance(v, float) or math.isfinite(v) else None  # JSON has no NaN
     out["est_flag_names"] = flag_names(int(s.est_flags))
     out["fw_version"] = ".".join(str(int(v)) for v in s.fw_version)
     return out
 
 
-def parse_fields(fields: List[str], columns) -> Dict[str, float]:
-    """A row as orient.log writes it (strings in ``columns`` order, '' = empty) back into a row dict."""
-    return {k: (float(v) if v != "" else math.nan) for k, v in zip(columns, fields)}
+def block_rows(block):
+    """The rows of an orient.log RowBlock (``columns``, ``values`` N x len(columns), NaN = empty) as row dicts."""
+    cols = list(block.columns)
+    for values in block.values.tolist():
+        yield dict(zip(cols, values))
 
 
 # ----------------------------------------------------------------------------------------------------------------

@@ -19,7 +19,7 @@ from __future__ import annotations
 import json
 import os
 import time
-from typing import Dict, List, Optional
+from typing import Dict, Optional
 
 from orient import convert as C
 
@@ -41,7 +41,8 @@ SCHEMAS: Dict[str, Dict] = {
             "timestamp": _TIME, "parent_frame_id": {"type": "string"}, "child_frame_id": {"type": "string"},
             "translation": _VEC3, "rotation": _QUAT}},
     "foxglove.PoseInFrame": {
-        "title": "foxglove.PoseInFrame", "description": "A timestamped pose for an object or reference frame in 3D space",
+        "title": "foxglove.PoseInFrame",
+        "description": "A timestamped pose for an object or reference frame in 3D space",
         "type": "object", "properties": {
             "timestamp": _TIME, "frame_id": {"type": "string"},
             "pose": {"type": "object", "title": "foxglove.Pose",
@@ -67,7 +68,8 @@ SCHEMAS: Dict[str, Dict] = {
             "std_incl": _NUM_OR_NULL, "std_heading": _NUM_OR_NULL,
             "flags": {"type": ["integer", "null"]}, "flag_names": {"type": ["array", "null"],
                                                                    "items": {"type": "string"}},
-            "mode": {"type": ["integer", "null"]}, "mode_name": {"type": ["string", "null"]}}},
+            "mode": {"type": ["integer", "null"]}, "mode_name": {"type": ["string", "null"]},
+            "segment": {"type": ["integer", "null"]}, "device_t": _NUM_OR_NULL}},
     "orient.DeviceStatus": {
         "title": "orient.DeviceStatus", "description": "An Orient STATUS frame (docs/PROTOCOL.md)",
         "type": "object", "properties": {
@@ -88,8 +90,8 @@ def _mcap():
     try:
         from mcap.writer import Writer
     except ImportError:
-        raise C.ConvertError("MCAP output needs the 'mcap' package: pip install 'orient-host[bridges]' "
-                             "(or pip install mcap)") from None
+        raise C.ConvertError("MCAP output needs the 'mcap' package: pip install mcap "
+                             "(or pip install 'orient-imu[bridges]')") from None
     return Writer
 
 
@@ -97,12 +99,12 @@ class McapSink:
     """Rows (orient.convert row dicts) and STATUS frames into an MCAP file written as ``path.part``."""
 
     def __init__(self, path: str, world: str = C.WORLD_FRAME, body: str = C.BODY_FRAME,
-                 meta: Optional[Dict[str, str]] = None, chunk_size: int = 1 << 20):
+                 meta: Optional[Dict[str, str]] = None, chunk_size: int = 1 << 20, exclusive: bool = False):
         Writer = _mcap()
         self.path = path
         self.part = path + ".part"
         self.world, self.body = world, body
-        self.f = open(self.part, "wb")
+        self.f = open(self.part, "xb" if exclusive else "wb")
         self.w = Writer(self.f, chunk_size=chunk_size)
         self.w.start(profile="", library="orient")
         self.schema_ids: Dict[str, int] = {}
@@ -178,52 +180,65 @@ def write_mcap(log: "C.Log", path: str, world: str = C.WORLD_FRAME, body: str = 
 
 
 class McapLogWriter:
-    """``orient log --format mcap``: the interface of orient.log.LogWriter (add/flush/close, rows, rows_on_disk,
-    error, last_flush, part), with STATUS frames too (``status``). Chunks of 64 KiB reach the disk as they fill;
-    ``close`` writes the summary and renames ``FILE.part`` to ``FILE``."""
+    """``orient log --format mcap``: in place of orient.log.LogWriter (``write(block)``, ``flush``, ``close``,
+    ``rows``, ``rows_on_disk``, ``error``, ``final_path``, ``last_flush``), and STATUS frames too (``status``).
+    The same output rules: FILE must not exist (unless ``force``), ``FILE.part`` is created new; chunks of 64 KiB
+    reach the disk as they fill; ``close`` writes the summary and renames ``FILE.part`` to ``FILE``."""
 
-    def __init__(self, path: str, source: str, world: str = C.WORLD_FRAME, body: str = C.BODY_FRAME):
-        from orient.log import COLUMNS
+    def __init__(self, path: str, source: str, force: bool = False, world: str = C.WORLD_FRAME,
+                 body: str = C.BODY_FRAME):
+        from orient.log import OutputError, check_output
 
-        self.columns = COLUMNS
+        check_output(path, force)
+        part = path + ".part"
+        if os.path.lexists(part):
+            if not force:
+                raise OutputError(f"{part} exists (a log that was cut short, or one running now); remove it, or "
+                                  "give --force to replace it")
+            os.unlink(part)
         now = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
         self.sink = McapSink(path, world, body, {"source": f"orient log of {source} started {now}", "frame": "ENU",
                                                  "quaternion": "the device's own estimate, not ground truth"},
-                             chunk_size=1 << 16)
+                             chunk_size=1 << 16, exclusive=True)
         self.path = path
+        self.final_path = path
         self.part = self.sink.part
         self.rows = 0
         self.rows_on_disk = 0
         self.error: Optional[str] = None
         self.last_flush = time.monotonic()
 
-    def add(self, fields: List[str]) -> None:
+    def _failed(self, what: str, e: OSError) -> None:
+        self.error = self.error or f"{what} {self.part} failed: {e.strerror or e}; the log stops here"
+
+    def write(self, block) -> None:
         if self.error:
             return
         try:
-            self.sink.row(C.parse_fields(fields, self.columns))
+            for r in C.block_rows(block):
+                self.sink.row(r)
+                self.rows += 1
         except OSError as e:
-            self.error = f"writing {self.part} failed: {e.strerror or e}; the log stops here"
-            return
-        self.rows += 1
+            self._failed("writing", e)
 
     def status(self, host_t: float, s) -> None:
         if not self.error:
             try:
                 self.sink.status(host_t, s)
             except OSError as e:
-                self.error = f"writing {self.part} failed: {e.strerror or e}; the log stops here"
+                self._failed("writing", e)
 
     def flush(self) -> None:
         self.last_flush = time.monotonic()
         try:
             self.sink.f.flush()
         except OSError as e:
-            self.error = self.error or f"writing {self.part} failed: {e.strerror or e}; the log stops here"
+            self._failed("writing", e)
 
     def close(self) -> None:
         try:
             self.sink.finish()
             self.rows_on_disk = self.rows
         except OSError as e:
-            self.error = self.error or f"finishing {self.part} failed: {e.strerror or e}"
+            self.final_path = self.part
+            self._failed("finishing", e)

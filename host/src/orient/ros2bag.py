@@ -30,7 +30,8 @@ def _rosbags():
         from rosbags.rosbag2 import Writer
         from rosbags.typesys import Stores, get_typestore
     except ImportError:
-        raise C.ConvertError("ROS 2 bag output needs the 'rosbags' package: pip install rosbags") from None
+        raise C.ConvertError("ROS 2 bag output needs the 'rosbags' package: pip install rosbags (or "
+                             "'orient-imu[bridges]')") from None
     return Writer, get_typestore(Stores.ROS2_HUMBLE)
 
 

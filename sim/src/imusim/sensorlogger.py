@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: MIT
-"""Phone recordings of the Sensor Logger app (iOS and Android) into one Orient trace: ``imusim import sensorlogger DIR``.
+"""Sensor Logger phone recordings (iOS and Android) into one Orient trace: ``imusim import sensorlogger DIR``.
 
 The app's zip export holds one CSV per sensor, each with ``time`` (sensor timestamp, ns since the Unix epoch),
 ``seconds_elapsed`` (s since the recording started) and the values, here ``z,y,x`` (columns are found by name),
