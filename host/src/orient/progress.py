@@ -49,7 +49,7 @@ class Bar:
         self.stream = sys.stderr if stream is None else stream
         self.on = enabled(quiet, self.stream)
         self.total = total
-        self.n = 0.0
+        self.n = 0
         self._tqdm = None
         self._plain_t0 = time.monotonic()
         self._plain_last = 0.0

@@ -388,27 +388,20 @@ class _LogChecks:
         self.prev_t = float(t[-1])
 
 
-def _fmt_block(a: np.ndarray, fmt: str) -> List[str]:
-    """Format each row of a 2-D float array as comma-joined fields, empty where NaN."""
-    if a.shape[1] == 0:
-        return [""] * a.shape[0]
-    row_fmt = ",".join([fmt] * a.shape[1])
-    if fmt == "repr":
-        out = [",".join(map(repr, r)) for r in a.tolist()]
-    else:
-        out = [row_fmt % tuple(r) for r in a.tolist()]
-    # Only numbers reach here, so the only letters in the text are exponents and 'nan' (inf was refused).
-    return [s.replace("nan", "") for s in out]
+WRITE_BLOCK = 1 << 15
+"""Rows formatted at a time by :func:`write_trace` (its memory need beyond the trace is a few blocks of text)."""
 
 
 def write_trace(path: Union[str, "os.PathLike[str]", IO[str]], trace: Trace, *, exact: bool = False,
-                source: Optional[str] = None) -> None:
+                source: Optional[str] = None, progress: Optional[Callable[[int, Optional[int]], None]] = None
+                ) -> None:
     """Write ``trace`` as a trace file (path, ``-`` is not special; or an open text file).
 
     Metadata: ``source`` (argument, else ``trace.meta['source']``), ``rate_hz`` (meta, else the median step),
     ``frame: ENU``, then the other meta keys. ``t`` is written round-trip exact (shortest repr) so time steps are
     exact; the other fields with 9 significant digits (float32-exact, sub-µ relative), or round-trip exact with
     ``exact=True``. NaN is written as an empty field. Infinite values are refused with a ValueError.
+    ``progress(rows_written, rows_total)`` is called after each block of rows.
     """
     n = len(trace)
     blocks = [("t", trace.t[:, None], ("t",)), ("gyr", trace.gyr, ("gx", "gy", "gz")),
@@ -445,20 +438,33 @@ def write_trace(path: Union[str, "os.PathLike[str]", IO[str]], trace: Trace, *, 
     for k, v in meta.items():
         head.append(f"# {_one_line(k)}: {_one_line(v)}")
     names: List[str] = []
-    parts: List[List[str]] = []
+    fmts: List[str] = []
+    arrays: List[np.ndarray] = []
     for label, a, cols in blocks:
         names.extend(cols)
-        parts.append(_fmt_block(a, "repr" if (label == "t" or exact) else "%.9g"))
+        fmts.extend(["%r" if (label == "t" or exact) else "%.9g"] * len(cols))
+        arrays.append(a)
     if trace.moving is not None:
         names.append("moving")
-        parts.append(["1" if m else "0" for m in trace.moving.tolist()])
-    rows = [",".join(fields) for fields in zip(*parts)] if n else []
-    out = "\n".join(head + [",".join(names)] + rows) + "\n"
-    if isinstance(path, (str, os.PathLike)):
-        with open(path, "w", encoding="utf-8", newline="\n") as f:
-            f.write(out)
-    else:
-        path.write(out)
+        fmts.append("%d")
+        arrays.append(trace.moving[:, None])
+    row_fmt = ",".join(fmts)
+    own = isinstance(path, (str, os.PathLike))
+    f = open(path, "w", encoding="utf-8", newline="\n") if own else path
+    try:
+        f.write("\n".join(head + [",".join(names)]) + "\n")
+        for k in range(0, n, WRITE_BLOCK):
+            # One % per block of rows (not per row); only numbers reach here, so the only letters in the text are
+            # exponents and 'nan' (inf was refused): NaN becomes an empty field.
+            vals = np.concatenate([np.asarray(a[k:k + WRITE_BLOCK], dtype=float) for a in arrays], axis=1)
+            m = vals.shape[0]
+            text = ("\n".join([row_fmt] * m) % tuple(vals.ravel().tolist())).replace("nan", "")
+            f.write(text + "\n")
+            if progress is not None:
+                progress(k + m, n)
+    finally:
+        if own:
+            f.close()
 
 
 def _one_line(s: str) -> str:

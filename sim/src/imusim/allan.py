@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Dict, List, Optional
+from typing import Callable, Dict, List, Optional
 
 import numpy as np
 
@@ -31,11 +31,13 @@ __all__ = ["allan_deviation", "NoiseFit", "fit_noise", "analyse_trace", "BI_FACT
 
 
 
-def allan_deviation(y: np.ndarray, tau0: float, points_per_decade: int = 10, min_clusters: int = 9):
+def allan_deviation(y: np.ndarray, tau0: float, points_per_decade: int = 10, min_clusters: int = 9,
+                    progress: Optional[Callable[[int, Optional[int]], None]] = None):
     """Overlapping Allan deviation of y (N,) or (N, k) sampled every tau0 s.
 
     Returns (tau (M,), adev (M,) or (M, k)), for log-spaced cluster sizes m with at least ``min_clusters``
     independent clusters (N / m >= min_clusters) so the longest tau is not pure estimator noise.
+    ``progress(done, total)`` is called after each tau.
     """
     y = np.asarray(y, dtype=float)
     squeeze = y.ndim == 1
@@ -59,6 +61,8 @@ def allan_deviation(y: np.ndarray, tau0: float, points_per_decade: int = 10, min
         d = theta[2 * m:] - 2.0 * theta[m:-m] + theta[: -2 * m]
         tau = m * tau0
         adev[i] = np.sqrt(np.sum(d * d, axis=0) / (2.0 * tau * tau * d.shape[0]))
+        if progress is not None:
+            progress(i + 1, ms.size)
     taus = ms * tau0
     return taus, (adev[:, 0] if squeeze else adev)
 
@@ -110,11 +114,11 @@ def fit_noise(tau: np.ndarray, adev: np.ndarray, record_s: Optional[float] = Non
                     floor_reached=bool(i_min < int(np.nonzero(usable)[0][-1])))
 
 
-def analyse_trace(trace) -> Dict[str, object]:
+def analyse_trace(trace, progress: Optional[Callable[[int, Optional[int]], None]] = None) -> Dict[str, object]:
     """Allan curves and fits for the gyro and accelerometer axes of a trace at rest.
 
     Returns {"tau": (M,), "gyro": (M, 3), "accel": (M, 3), "gyro_fit": [NoiseFit]*3, "accel_fit": [...],
-    "rate_hz": float, "warnings": [str]}.
+    "rate_hz": float, "warnings": [str]}. ``progress(done, total)`` counts the taus of both sensors.
     """
     t = np.asarray(trace.t)
     if len(t) < 30:
@@ -137,7 +141,9 @@ def analyse_trace(trace) -> Dict[str, object]:
         if flat:
             raise ValueError(f"{key} {', '.join(flat)}: the signal is constant (a noise-free or stuck sensor): "
                              "no noise to analyse")
-        tau, adev = allan_deviation(data[ok], tau0)
+        base = 0 if key == "gyro" else 1
+        tau, adev = allan_deviation(data[ok], tau0, progress=None if progress is None else (
+            lambda i, m, b=base: progress(b * m + i, 2 * m)))
         out["tau"] = tau
         out[key] = adev
         out[key + "_fit"] = [fit_noise(tau, adev[:, i], record_s=int(ok.sum()) * tau0) for i in range(3)]

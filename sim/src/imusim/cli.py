@@ -6,6 +6,7 @@ import argparse
 import sys
 from typing import List, Optional
 
+from orient.progress import bar, file_bar
 from orient.trace import TraceError, read_trace, write_trace
 
 
@@ -19,7 +20,7 @@ def _cmd_import(args: argparse.Namespace) -> int:
     opts = {"platform": args.platform, "standardised": args.standardised} if args.kind == "sensorlogger" else {}
     trace = import_file(args.kind, args.file, **opts)
     trace = _segment(trace, args, args.file)
-    _write(args.output, trace, exact=args.exact)
+    _write(args.output, trace, exact=args.exact, quiet=args.quiet)
     print(f"imusim: wrote {len(trace)} samples to {_where(args.output)}", file=sys.stderr)
     return 0
 
@@ -51,21 +52,24 @@ def _cmd_generate(args: argparse.Namespace) -> int:
     from imusim.generate import generate
 
     try:
-        trace = generate(args.scenario, args.preset, args.rate, args.duration, args.seed, gyro_model=args.gyro_model,
+        with bar(desc="generating", quiet=args.quiet) as b:
+            trace = generate(args.scenario, args.preset, args.rate, args.duration, args.seed, gyro_model=args.gyro_model,
                          noise_free=args.noise_free, jitter_s=args.jitter, drop_prob=args.drop,
                          mag_rate_hz=args.mag_rate, earth_field=_floats(args.earth_field, 3, "--earth-field"),
                          params=_params(args.param),
-                         gyro_bias=None if args.gyro_bias is None else _floats(args.gyro_bias, 3, "--gyro-bias"))
+                         gyro_bias=None if args.gyro_bias is None else _floats(args.gyro_bias, 3, "--gyro-bias"),
+                         progress=b.update_to)
     except ValueError as e:
         raise CliError(str(e)) from None
-    _write(args.output, trace, exact=args.exact or args.noise_free)
+    _write(args.output, trace, exact=args.exact or args.noise_free, quiet=args.quiet)
     print(f"imusim: wrote {len(trace)} samples ({trace.meta['scenario']}) to {_where(args.output)}", file=sys.stderr)
     return 0
 
 
-def _write(path: str, trace, exact: bool) -> None:
+def _write(path: str, trace, exact: bool, quiet: bool = False) -> None:
     """Write a trace to a path, or to stdout for '-' (to pipe into orientd --replay -)."""
-    write_trace(sys.stdout if path == "-" else path, trace, exact=exact)
+    with bar(len(trace), f"writing {_where(path)}", unit="rows", unit_scale=True, quiet=quiet) as b:
+        write_trace(sys.stdout if path == "-" else path, trace, exact=exact, progress=b.update_to)
     if path == "-":
         sys.stdout.flush()
 
@@ -74,8 +78,9 @@ def _where(path: str) -> str:
     return "stdout" if path == "-" else path
 
 
-def _read(path: str):
-    return read_trace(sys.stdin if path == "-" else path)
+def _read(path: str, quiet: bool = False):
+    with file_bar(path if path != "-" else sys.stdin, "reading", quiet=quiet) as b:
+        return read_trace(sys.stdin if path == "-" else path, progress=b.update_to)
 
 
 def _segment(trace, args: argparse.Namespace, name: str):
@@ -98,9 +103,10 @@ def _segment(trace, args: argparse.Namespace, name: str):
 def _cmd_allan(args: argparse.Namespace) -> int:
     from imusim.allan import analyse_trace, format_table, plot_allan
 
-    trace = _segment(_read(args.trace), args, args.trace)
+    trace = _segment(_read(args.trace, args.quiet), args, args.trace)
     try:
-        res = analyse_trace(trace)
+        with bar(desc="Allan deviation", unit="tau", quiet=args.quiet) as b:
+            res = analyse_trace(trace, progress=b.update_to)
     except ValueError as e:
         raise CliError(f"{args.trace}: {e}") from None
     print(f"# {args.trace}: {len(trace)} samples at {res['rate_hz']:.6g} Hz, {trace.t[-1] - trace.t[0]:.1f} s")
@@ -181,6 +187,8 @@ def build_parser() -> argparse.ArgumentParser:
     pg.add_argument("--param", action="append", metavar="KEY=VALUE", help="scenario parameter (repeatable)")
     pg.add_argument("--exact", action="store_true", help="round-trip exact numbers (default with --noise-free)")
     pg.add_argument("-o", "--output", required=True, help="trace CSV to write ('-' = stdout)")
+    pg.add_argument("--quiet", "-q", action="store_true", help="no progress bar (there is none when stderr is not a "
+                    "terminal)")
     pg.set_defaults(func=_cmd_generate)
 
     pi = sub.add_parser("import", help="convert a public dataset file into a trace CSV",
@@ -197,6 +205,8 @@ def build_parser() -> argparse.ArgumentParser:
     pi.add_argument("--exact", action="store_true", help="write every value round-trip exact (default 9 digits)")
     pi.add_argument("--start", type=float, metavar="S", help="keep samples with t >= S (s)")
     pi.add_argument("--end", type=float, metavar="S", help="keep samples with t <= S (s)")
+    pi.add_argument("--quiet", "-q", action="store_true", help="no progress bar (there is none when stderr is not a "
+                    "terminal)")
     pi.set_defaults(func=_cmd_import)
 
     pa = sub.add_parser("allan", help="Allan deviation, noise density and bias instability of a trace at rest",
@@ -207,6 +217,8 @@ def build_parser() -> argparse.ArgumentParser:
     pa.add_argument("-o", "--output", help="write the Allan plot here (PNG/SVG/PDF)")
     pa.add_argument("--start", type=float, default=None, metavar="S", help="use samples from t = S")
     pa.add_argument("--end", type=float, default=None, metavar="S", help="use samples up to t = S")
+    pa.add_argument("--quiet", "-q", action="store_true", help="no progress bar (there is none when stderr is not a "
+                    "terminal)")
     pa.set_defaults(func=_cmd_allan)
 
     pf = sub.add_parser("fit", help="write a sensor preset (JSON) matching a trace at rest",

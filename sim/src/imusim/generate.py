@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import json
 import math
-from typing import Any, Dict, Optional, Sequence, Union
+from typing import Any, Callable, Dict, Optional, Sequence, Union
 
 import numpy as np
 
@@ -50,15 +50,18 @@ def generate(scenario: Union[str, Motion], preset: Union[str, Dict[str, Any]] = 
              duration_s: float = 10.0, seed: int = 0, *, gyro_model: str = "average", noise_free: bool = False,
              jitter_s: Optional[float] = None, drop_prob: Optional[float] = None, mag_rate_hz: Optional[float] = None,
              earth_field: Sequence[float] = EARTH_FIELD, params: Optional[Dict[str, float]] = None,
-             gyro_bias: Optional[Sequence[float]] = None) -> Trace:
+             gyro_bias: Optional[Sequence[float]] = None,
+             progress: Optional[Callable[[int, Optional[int]], None]] = None) -> Trace:
     """Generate a trace with exact truth.
 
     ``scenario`` is a name from :data:`imusim.motion.SCENARIOS` (with ``params``) or a :class:`Motion`;
     ``preset`` a name from :data:`imusim.sensor.PRESETS`, a JSON path or a preset dict; ``noise_free`` replaces
     the preset's sensor errors by an ideal sensor (keeping the magnetometer rate and the timing options given
     here). ``jitter_s``, ``drop_prob``, ``mag_rate_hz`` and ``gyro_bias`` (rad/s, 3 values: the constant gyro bias,
-    instead of one drawn within the preset's tolerance) override the preset.
+    instead of one drawn within the preset's tolerance) override the preset. ``progress(done, total)`` is called
+    as the stages (motion, gyro, accelerometer, magnetometer) finish.
     """
+    stage = (lambda k: progress(k, 4)) if progress is not None else (lambda k: None)  # noqa: E731
     try:
         rate_hz, duration_s = float(rate_hz), float(duration_s)
     except (TypeError, ValueError):
@@ -125,6 +128,7 @@ def generate(scenario: Union[str, Motion], preset: Union[str, Dict[str, Any]] = 
         w_true = quat_log(rel) / steps[:, None]
     else:
         w_true = motion.body_rate(t)
+    stage(1)
     qc = quat_conj(q)
     f_true = quat_rotate(qc, motion.acc_world(t) + G_UP)
     b_world = np.asarray(earth_field, dtype=float)
@@ -135,7 +139,9 @@ def generate(scenario: Union[str, Motion], preset: Union[str, Dict[str, Any]] = 
     tri = {"gyro": realize_triad("gyro", p.get("gyro", {}), r_gyro, rate_hz),
            "accel": realize_triad("accel", p.get("accel", {}), r_acc, rate_hz)}
     gyr = tri["gyro"].apply(w_true, r_gyro, dt)
+    stage(2)
     acc = tri["accel"].apply(f_true, r_acc, dt)
+    stage(3)
     fresh = np.ones(n, dtype=bool)
     if mrate is not None:
         # A new magnetometer value at sample k when a magnetometer period boundary falls in (t_{k-1}, t_k]
@@ -146,6 +152,7 @@ def generate(scenario: Union[str, Motion], preset: Union[str, Dict[str, Any]] = 
     mag = np.full((n, 3), np.nan)
     # Noise and bias walk per magnetometer sample, at the magnetometer's own period.
     mag[fresh] = tri["mag"].apply(m_true[fresh], r_mag, dt if mrate is None else 1.0 / mrate)
+    stage(4)
 
     keep = np.ones(n, dtype=bool)
     if drop > 0:
