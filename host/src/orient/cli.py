@@ -114,6 +114,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--duration", type=_positive, help="live: stop after S seconds")
     p.add_argument("--window", type=_positive, default=10.0, help="live: seconds shown (default 10)")
     p.add_argument("--size", default="1200x800", help="image size in pixels, WxH (default 1200x800)")
+    p.add_argument("--quiet", "-q", action="store_true", help="no progress bar (there is none when stderr is not a "
+                   "terminal)")
 
     p = sub.add_parser("eval", help="error against truth",
                        description="Total, heading and inclination RMSE (BROAD definitions, orient.evaluate) of an "
@@ -127,6 +129,8 @@ def build_parser() -> argparse.ArgumentParser:
                         "start (always), none")
     p.add_argument("--offset", type=float, default=0.0, help="seconds added to the estimate's time first")
     p.add_argument("--tol", type=_positive, help="match tolerance in s (default: half the trace's sample step)")
+    p.add_argument("--quiet", "-q", action="store_true", help="no progress bar (there is none when stderr is not a "
+                   "terminal)")
 
     p = sub.add_parser("send", help="send a device command",
                        description="Send a command and print the reply. Commands: start, stop, rate HZ, "
@@ -250,7 +254,7 @@ def _run(args) -> int:
     if cmd == "eval":
         from orient.estimate import run_eval
 
-        return run_eval(args.estimate, args.trace, args.output, args.align, args.tol, args.offset)
+        return run_eval(args.estimate, args.trace, args.output, args.align, args.tol, args.offset, quiet=args.quiet)
     if cmd == "convert":
         from orient.convert import run_convert
 
@@ -263,7 +267,7 @@ def _run(args) -> int:
         if args.file:
             from orient.plot import run_plot_file
 
-            return run_plot_file(args.file, args.output, size)
+            return run_plot_file(args.file, args.output, size, quiet=args.quiet)
         if not args.port:
             print("orient plot: give a FILE.csv to plot, or --port for a live plot", file=sys.stderr)
             return 2

@@ -76,14 +76,41 @@ def _headless() -> bool:
         and sys.platform != "win32"
 
 
-def _rpy(q: np.ndarray) -> np.ndarray:
+def _rpy(q: np.ndarray, block: int = 1 << 16) -> np.ndarray:
     from orient.rotation import quat_to_rpy
 
     out = np.full((len(q), 3), np.nan)
-    ok = np.isfinite(q).all(axis=1)
-    if ok.any():
-        out[ok] = quat_to_rpy(q[ok])
+    for k in range(0, len(q), block):  # in blocks: the conversion's temporaries stay small for a long log
+        qb = q[k:k + block]
+        ok = np.isfinite(qb).all(axis=1)
+        if ok.any():
+            out[k:k + block][ok] = quat_to_rpy(qb[ok])
     return out
+
+
+PLOT_POINTS = 4000
+"""Lines of more samples than twice this are drawn as their min/max envelope over this many buckets: more points
+than the axes have pixels cost memory and time (1 h at 1 kHz is 3.6 M samples) and change nothing visible."""
+
+
+def envelope(t: np.ndarray, y: np.ndarray, max_points: int = PLOT_POINTS) -> tuple:
+    """(t, y) reduced for drawing: per bucket of consecutive samples its minimum and maximum (NaN ignored; each
+    column of an (N, k) y on its own), so spikes stay visible. Short inputs are returned as they are."""
+    n = len(t)
+    if n <= 2 * max_points:
+        return t, y
+    b = -(-n // max_points)
+    nb = n // b
+    m = nb * b
+    yy = y[:m].reshape((nb, b) + y.shape[1:])
+    tt = np.asarray(t[:m]).reshape(nb, b)
+    out_t = np.empty(2 * nb + (n - m))
+    out_y = np.empty((2 * nb + (n - m),) + y.shape[1:])
+    out_t[0:2 * nb:2], out_t[1:2 * nb:2] = tt[:, 0], tt[:, -1]
+    out_y[0:2 * nb:2] = np.fmin.reduce(yy, axis=1)
+    out_y[1:2 * nb:2] = np.fmax.reduce(yy, axis=1)
+    out_t[2 * nb:], out_y[2 * nb:] = t[m:], y[m:]
+    return out_t, out_y
 
 
 def _axes_tips(q: np.ndarray) -> np.ndarray:
@@ -110,7 +137,10 @@ def figure_for(t: np.ndarray, q: np.ndarray, rpy: Optional[np.ndarray] = None, t
     if rpy is None:
         rpy = _rpy(q)
     ok = np.isfinite(q).all(axis=1)
-    tq, qq, rr = t[ok], q[ok], rpy[ok]
+    tq, qq, rr = (t, q, rpy) if ok.all() else (t[ok], q[ok], rpy[ok])
+    q_all = qq
+    rr = envelope(tq, rr)[1]
+    tq, qq = envelope(tq, qq)
     ax_q = fig.add_subplot(2, 2, 1)
     for k, (name, col) in enumerate(zip("wxyz", ("k", "r", "g", "b"))):
         ax_q.plot(tq, qq[:, k], col, lw=1, label=f"q{name}")
@@ -129,7 +159,7 @@ def figure_for(t: np.ndarray, q: np.ndarray, rpy: Optional[np.ndarray] = None, t
     ax_e.legend(loc="upper right", fontsize=8, ncol=3)
     ax_e.grid(alpha=0.3)
     ax3 = fig.add_subplot(1, 2, 2, projection="3d")
-    _draw_axes3d(ax3, qq)
+    _draw_axes3d(ax3, q_all)
     if title:
         fig.suptitle(title)
     fig.subplots_adjust(left=0.06, right=0.95, bottom=0.07, top=0.92, wspace=0.15, hspace=0.35)
@@ -141,11 +171,11 @@ def _draw_axes3d(ax3, q: np.ndarray) -> list:
     cols = ("r", "g", "b")
     lines = []
     if len(q):
-        tips = _axes_tips(q)
         step = max(1, len(q) // 2000)
+        tips = _axes_tips(q[::step])  # subsampled first: no (N, 3, 3) temporary for a long log
         for k in range(3):
-            ax3.plot(tips[::step, k, 0], tips[::step, k, 1], tips[::step, k, 2], cols[k], lw=0.5, alpha=0.4)
-        last = tips[-1]
+            ax3.plot(tips[:, k, 0], tips[:, k, 1], tips[:, k, 2], cols[k], lw=0.5, alpha=0.4)
+        last = _axes_tips(q[-1:])[0]
     else:
         last = np.eye(3)
     for k, name in enumerate("xyz"):
@@ -170,8 +200,9 @@ def save(fig, path: str) -> None:
     plt.close(fig)
 
 
-def run_plot_file(path: str, out: Optional[str], size_px: tuple = (1200, 800)) -> int:
-    from orient.estimate import EstimateError, read_estimate
+def run_plot_file(path: str, out: Optional[str], size_px: tuple = (1200, 800), quiet: bool = False) -> int:
+    from orient.progress import file_bar
+    from orient.trace import TraceError, read_log
 
     try:
         if out is not None:
@@ -185,13 +216,12 @@ def run_plot_file(path: str, out: Optional[str], size_px: tuple = (1200, 800)) -
         print(f"orient plot: {e}", file=sys.stderr)
         return 1
     try:
-        est = read_estimate(path)
-    except EstimateError as e:
+        with file_bar(path, "reading", quiet=quiet) as bar:
+            est = read_log(path, columns=("roll", "pitch", "yaw"), progress=bar.update_to)
+    except TraceError as e:
         print(f"orient plot: {e}", file=sys.stderr)
         return 1
-    rpy = None
-    if all(c in est.columns for c in ("roll", "pitch", "yaw")):
-        rpy = np.stack([est.columns[c] for c in ("roll", "pitch", "yaw")], axis=1)
+    rpy = est.rpy
     if not np.isfinite(est.q).all(axis=1).any():
         print(f"orient plot: {path}: no row holds a quaternion", file=sys.stderr)
         return 1
@@ -217,9 +247,11 @@ def plot_errors(r, out: str, title: str = "", size_px: tuple = (1200, 600)) -> N
     ax = fig.add_subplot(1, 1, 1)
     e = r.errors
     s = r.scores
-    ax.plot(r.t, np.degrees(e.total), "k", lw=1, label=f"total (RMSE {s.total_deg:.2f}°)")
-    ax.plot(r.t, np.degrees(e.heading), "b", lw=1, label=f"heading (RMSE {s.heading_deg:.2f}°)")
-    ax.plot(r.t, np.degrees(e.inclination), "r", lw=1, label=f"inclination (RMSE {s.inclination_deg:.2f}°)")
+    for y, col, label in ((e.total, "k", f"total (RMSE {s.total_deg:.2f}°)"),
+                          (e.heading, "b", f"heading (RMSE {s.heading_deg:.2f}°)"),
+                          (e.inclination, "r", f"inclination (RMSE {s.inclination_deg:.2f}°)")):
+        te, ye = envelope(r.t, y)
+        ax.plot(te, np.degrees(ye), col, lw=1, label=label)
     ax.set_xlabel("trace t (s)")
     ax.set_ylabel("error (deg)")
     ax.set_title(title or "orientation error (BROAD definitions)")
