@@ -12,6 +12,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "orient/command.h"
 #include "orient/frame.h"
 
 void orientd_options_default(orientd_options *o)
@@ -49,7 +50,8 @@ const char *orientd_usage(void)
            "          --gyro-matrix m00,..,m22 --acc-matrix .. --mag-matrix .. (row-major; v = M (raw - offset))\n"
            "run:      --duration S (of sample time)  --count N (orientation outputs)  --config FILE\n"
            "          --help  --version\n"
-           "Config file: one `key = value` per line, keys as the long flags without --, # comments.\n";
+           "Config file: one `key = value` per line, keys as the long flags without --; # starts a comment (a whole\n"
+           "          line, or after a space at the end of a line); UTF-8, a byte order mark is allowed.\n";
 }
 
 typedef enum { K_STR, K_INT, K_ADDR, K_DOUBLE, K_ULONG, K_LONG, K_BOOL, K_MODE, K_FORMAT, K_CONTENT, K_EDGE,
@@ -242,22 +244,12 @@ static int apply(orientd_options *o, const key *k, const char *v, const char *wh
         }
         return 0;
     case K_CONTENT: {
-        char buf[64];
-        unsigned c = 0;
-        if (strlen(v) >= sizeof buf) {
-            snprintf(err, errlen, "%s: value too long", where);
+        /* The protocol's one parser of content names (command.h), as `orient send content` takes them. */
+        uint8_t c = 0;
+        if (orient_cmd_content_parse(v, &c) != 0) {
+            snprintf(err, errlen, "%s: '%s' is not a content list (euler, bias, std, all, comma-separated; or none)",
+                     where, v);
             return -1;
-        }
-        memcpy(buf, v, strlen(v) + 1);
-        for (char *tok = strtok(buf, ","); tok; tok = strtok(NULL, ",")) {
-            if (!strcmp(tok, "euler")) c |= ORIENT_OUT_EULER;
-            else if (!strcmp(tok, "bias")) c |= ORIENT_OUT_BIAS;
-            else if (!strcmp(tok, "std")) c |= ORIENT_OUT_STD;
-            else if (!strcmp(tok, "all")) c |= ORIENT_OUT_ALL;
-            else if (strcmp(tok, "none") != 0) {
-                snprintf(err, errlen, "%s: '%s' is not a content item (euler, bias, std, all, none)", where, tok);
-                return -1;
-            }
         }
         o->content = c;
         return 0;
@@ -328,6 +320,18 @@ static char *trim(char *s)
     return s;
 }
 
+/* Cut a trailing comment: a '#' at the start of the value or after a space or tab (a '#' inside a word, as in a
+ * path "run#3.csv", stays). */
+static void cut_comment(char *s)
+{
+    for (char *p = s; *p; p++) {
+        if (*p == '#' && (p == s || p[-1] == ' ' || p[-1] == '\t')) {
+            *p = '\0';
+            return;
+        }
+    }
+}
+
 static int load_config(orientd_options *o, const char *path, char *err, unsigned errlen)
 {
     char line[1024], where[ORIENTD_PATH_MAX + 96];
@@ -346,7 +350,11 @@ static int load_config(orientd_options *o, const char *path, char *err, unsigned
             fclose(fp);
             return -1;
         }
-        s = trim(line);
+        s = line;
+        /* A UTF-8 byte order mark (Windows editors write one) before the first line is not part of the key. */
+        if (lineno == 1 && (unsigned char)s[0] == 0xEF && (unsigned char)s[1] == 0xBB && (unsigned char)s[2] == 0xBF)
+            s += 3;
+        s = trim(s);
         if (*s == '\0' || *s == '#') continue;
         eq = strchr(s, '=');
         if (!eq) {
@@ -356,6 +364,7 @@ static int load_config(orientd_options *o, const char *path, char *err, unsigned
         }
         *eq = '\0';
         name = trim(s);
+        cut_comment(eq + 1); /* `key = value # comment` */
         value = trim(eq + 1);
         k = find_key(name);
         if (!k || !strcmp(name, "config")) {

@@ -121,6 +121,10 @@ typedef struct {
     uint64_t last_reset_log_us;
     char mag_fail[160]; /* why the magnetometer was left out at open ("" when none failed) */
     uint64_t last_reopen_us;
+    bool overflow_pending;      /* a FIFO overflow was reported: said with its cost after the next samples */
+    uint32_t overflow_dropped0; /* dropped_samples before them */
+    const char *rate_from; /* where the requested sensor rate came from (for messages) */
+    char rate_note[96];    /* the rate asked for, where the part runs at another one */
     int exit_code;
 } orientd;
 
@@ -208,7 +212,17 @@ static void build_status(const orientd *d, orient_msg_status *s)
     s->cmd_rejected = d->cmd.rejected;
     /* Transfers that failed after retries: the i2c port's count on hardware, the driver's over the simulated bus. */
     s->bus_errors = d->sim ? (st ? st->bus_errors : 0) : d->i2c.errors;
-    s->est_flags = (uint16_t)orient_ahrs_flags(&d->ahrs);
+    /* The flags of the last sample, as its ORIENTATION frame carried them: a sample the estimator could not use
+     * (non-finite after calibration, out of order) shows as BAD_INPUT here too, instead of the flags of the last
+     * sample it did use (orient_ahrs_flags), which would report a frozen estimate as healthy. */
+    s->est_flags = (uint16_t)(d->samples > 0 ? d->est_flags : orient_ahrs_flags(&d->ahrs));
+    /* No sample for longer than a gap (the estimator's default max_gap, 0.1 s, and at least 5 periods): the estimate
+     * is not being updated, whatever the last sample's flags said; STATUS says GAP until samples come again. */
+    if (d->have_t) {
+        double since = (double)now_us(d) * 1e-6 - d->last_t, gap = 5.0 * d->period;
+        if (gap < 0.1) gap = 0.1;
+        if (since > gap) s->est_flags |= (uint16_t)ORIENT_AHRS_GAP;
+    }
     s->mode = d->cmd.cfg.mode;
     s->streaming = d->cmd.cfg.streaming ? 1 : 0;
     for (int i = 0; i < 3; i++) s->fw_version[i] = d->cmd.fw_version[i];
@@ -385,7 +399,13 @@ static void service_port(orientd *d)
                 orient_msg_reply rep;
                 uint32_t act;
                 build_status(d, &st);
-                if (orient_cmd_handle(&d->cmd, &m, &st, &rep, &act)) send_reply(d, &rep);
+                if (orient_cmd_handle(&d->cmd, &m, &st, &rep, &act)) {
+                    /* Say why a command was refused (the REPLY status alone does not) before its REPLY. */
+                    if (rep.status == ORIENT_REPLY_BAD_ARGUMENT && d->cmd.why)
+                        send_text(d, "command 0x%02x (seq %u) refused: %s", rep.cmd, (unsigned)rep.cmd_seq,
+                                  d->cmd.why);
+                    send_reply(d, &rep);
+                }
                 apply_actions(d, act);
             }
         }
@@ -502,7 +522,15 @@ static void read_imu(orientd *d, double t_last)
         total += n;
         last_rc = rc;
         if (rc == ORIENT_EOVERFLOW) {
-            send_text(d, "IMU FIFO overflow: samples lost");
+            /* Before the first sample was processed, the FIFO filled during the driver's start-up (the part's FIFO
+             * is reset before the magnetometer is set up, which takes longer than 2 KB of FIFO lasts at 4-8 kHz;
+             * in the simulation those records are copies of the held first row). Nothing of the stream is lost
+             * then: it starts at the first sample processed. Later, an overflow leaves a hole in the sample
+             * timeline that process_sample counts in dropped_samples; the line says how many. */
+            if (d->have_t) {
+                d->overflow_pending = true;
+                d->overflow_dropped0 = d->dropped_samples;
+            }
         } else if (rc == ORIENT_ESTATE && d->imu.state.open) {
             /* A recovery, not a failure: the part had reset itself and the driver configured it again (stats
              * .resets counts it). Its FIFO restarted empty, so the read is over; said at most once a second. */
@@ -533,6 +561,7 @@ static void read_imu(orientd *d, double t_last)
      * newest sample's edge, so an earlier sample can land at or before the last one processed although the part's
      * clock says it is newer (it is spread too, not dropped). */
     static double tk[MAX_BATCH * 8];
+    const uint64_t samples0 = d->samples;
     const double t_prev = d->last_t;
     const bool timed = total > 0 && buf[total - 1].has_time;
     double t_run = t_prev;
@@ -582,6 +611,15 @@ static void read_imu(orientd *d, double t_last)
             d->last_sensor_us = buf[k].time_us;
             d->have_sensor_us = true;
         }
+    }
+    if (d->overflow_pending && d->samples > samples0) {
+        /* The samples after the overflow have been placed: the hole they left is what it cost. */
+        uint32_t lost = d->dropped_samples - d->overflow_dropped0;
+        d->overflow_pending = false;
+        if (lost > 0)
+            send_text(d, "IMU FIFO overflow (FIFO reset): %u samples lost", (unsigned)lost);
+        else
+            send_text(d, "IMU FIFO overflow (FIFO reset): no sample lost (no hole in the sample times)");
     }
 }
 
@@ -636,6 +674,43 @@ static int trace_source(void *ctx, double t, orient_sim_input *out)
 {
     orientd *d = ctx;
     return orient_sim_table_source(&d->table, d->src_hold ? d->rows[0].t : t - d->src_shift + 1e-6, out);
+}
+
+/* The k-th smallest of v[0..n) (v is reordered; Hoare's selection, expected O(n)). */
+static double select_kth(double *v, size_t n, size_t k)
+{
+    size_t lo = 0, hi = n - 1;
+    while (lo < hi) {
+        double pivot = v[lo + (hi - lo) / 2];
+        size_t i = lo, j = hi;
+        while (i <= j) {
+            while (v[i] < pivot) i++;
+            while (v[j] > pivot) j--;
+            if (i <= j) {
+                double t = v[i];
+                v[i] = v[j];
+                v[j] = t;
+                i++;
+                if (j == 0) break;
+                j--;
+            }
+        }
+        if (k <= j) hi = j;
+        else if (k >= i) lo = i;
+        else break;
+    }
+    return v[k];
+}
+
+/* The median of the intervals between the rows' times (n >= 2), or -1 without memory. */
+static double median_dt(const orient_sim_row *rows, size_t n)
+{
+    double *dt = malloc((n - 1) * sizeof *dt), m;
+    if (!dt) return -1.0;
+    for (size_t i = 1; i < n; i++) dt[i - 1] = rows[i].t - rows[i - 1].t;
+    m = select_kth(dt, n - 1, (n - 1) / 2);
+    free(dt);
+    return m;
 }
 
 static int load_trace(orientd *d)
@@ -699,8 +774,21 @@ static int load_trace(orientd *d)
         return -1;
     }
     if (d->opt.rate <= 0) {
-        double est = (double)(d->nrows - 1) / (d->rows[d->nrows - 1].t - d->rows[0].t);
-        d->opt.rate = tr.rate_hz > 0 ? tr.rate_hz : est;
+        if (tr.rate_hz > 0) {
+            d->opt.rate = tr.rate_hz;
+            d->rate_from = "the trace's # rate_hz";
+        } else {
+            /* The median sample interval: (rows - 1) / span would make one long gap (a 1-hour pause in a 100 Hz
+             * trace) a 3.9 Hz sensor. */
+            double med = median_dt(d->rows, d->nrows);
+            if (!(med > 0)) {
+                logmsg("%s: cannot infer the sample rate (out of memory); give --rate", d->opt.trace);
+                orient_trace_close(&tr);
+                return -1;
+            }
+            d->opt.rate = 1.0 / med;
+            d->rate_from = "the trace's rate (1 / its median sample interval)";
+        }
     }
     orient_trace_close(&tr);
     d->table.rows = d->rows;
@@ -744,6 +832,25 @@ static int open_imu(orientd *d, orient_imu_part part, uint8_t addr)
     return 0;
 }
 
+/* The part runs at the supported rate nearest to the one asked for (--rate, or the trace's rate). A rate it cannot
+ * come near (beyond its range: --rate 100000 on an 8 kHz part) is refused instead of silently clamped; a rounded
+ * one is said in a TEXT line at start. */
+static int check_rate(orientd *d, orient_imu_part part)
+{
+    double want = d->opt.rate, got = d->rate, ratio = got / want;
+    const char *from = d->rate_from;
+    if (!(want > 0) || !(got > 0)) return 0;
+    if (ratio > 2.0 || ratio < 0.5) {
+        logmsg("%s %g Hz is beyond the %s's range of output data rates: the nearest it runs at is %g Hz; ask for a "
+               "rate the part supports%s", from, want, orient_imu_part_name(part), got,
+               d->sim ? " (or simulate another part with --sim-part)" : "");
+        return -1;
+    }
+    if (fabs(ratio - 1.0) > 0.005)
+        snprintf(d->rate_note, sizeof d->rate_note, " (%s %g Hz: the part's nearest rate)", from, want);
+    return 0;
+}
+
 static int setup(orientd *d)
 {
     orient_imu_part part;
@@ -754,6 +861,7 @@ static int setup(orientd *d)
     unsigned a = 0, b = 0, c = 0;
 
     d->sim = strcmp(d->opt.imu, "sim") == 0;
+    d->rate_from = "--rate";
     if (d->sim) {
         if (load_trace(d) != 0) return -1;
         d->src_hold = true;
@@ -776,7 +884,10 @@ static int setup(orientd *d)
             logmsg("--sim-fault needs --imu sim (faults are injected into the simulated part)");
             return -1;
         }
-        if (d->opt.rate <= 0) d->opt.rate = DEFAULT_HW_RATE;
+        if (d->opt.rate <= 0) {
+            d->opt.rate = DEFAULT_HW_RATE;
+            d->rate_from = "the default rate";
+        }
         if (orient_i2c_open(&d->i2c, d->opt.bus, d->opt.smbus) != ORIENT_OK) {
             logmsg("%s", d->i2c.error);
             return -1;
@@ -797,6 +908,27 @@ static int setup(orientd *d)
         logmsg("--out-rate %g Hz is above the sensor rate %g Hz", d->opt.out_rate, d->opt.rate);
         return -1;
     }
+    if (d->opt.out_rate > 0 && d->opt.out_rate < (double)ORIENT_CMD_MIN_RATE_HZ) {
+        logmsg("--out-rate %g Hz is below the lowest output rate, %g Hz", d->opt.out_rate,
+               (double)ORIENT_CMD_MIN_RATE_HZ);
+        return -1;
+    }
+    {
+        /* The flags' calibration passes the same check as SET_CALIBRATION (command.h). */
+        static const char *const names[3] = {"gyro", "acc", "mag"};
+        const orientd_floats *off[3] = {&d->opt.gyro_offset, &d->opt.acc_offset, &d->opt.mag_offset};
+        const orientd_floats *mat[3] = {&d->opt.gyro_matrix, &d->opt.acc_matrix, &d->opt.mag_matrix};
+        for (int s = 0; s < 3; s++) {
+            orient_sensor_calib cal = {{0, 0, 0}, {1, 0, 0, 0, 1, 0, 0, 0, 1}};
+            const char *why;
+            if (off[s]->set) memcpy(cal.offset, off[s]->v, sizeof cal.offset);
+            if (mat[s]->set) memcpy(cal.matrix, mat[s]->v, sizeof cal.matrix);
+            if ((why = orient_cmd_calib_problem(&cal)) != NULL) {
+                logmsg("--%s-offset / --%s-matrix: %s", names[s], names[s], why);
+                return -1;
+            }
+        }
+    }
     if (d->sim) {
         /* Faults timed before the trace's first t act on the driver's start-up (e.g. an IMU that does not answer). */
         sort_faults(d);
@@ -804,6 +936,7 @@ static int setup(orientd *d)
         inject_faults(d, simimu_time(d->simdev));
     }
     if (open_imu(d, part, addr) != 0) return -1;
+    if (check_rate(d, part) != 0) return -1;
     if (d->sim) {
         /* Start-up is over: the next data-ready edge is the first sample the driver reads; it gets row 0. */
         double t1 = simimu_next_drdy(d->simdev);
@@ -887,8 +1020,8 @@ static int setup(orientd *d)
         static const uint8_t delim = 0; /* a receiver that joined mid-frame resynchronizes here */
         send_bytes(d, &delim, 1);
     }
-    send_text(d, "orientd %s: %s%s at 0x%02x, %.1f Hz, mag %s, data-ready %s, mode %s, output %.1f Hz", ORIENT_VERSION_STRING,
-              d->sim ? "simulated " : "", orient_imu_part_name(part), addr, d->rate,
+    send_text(d, "orientd %s: %s%s at 0x%02x, %.1f Hz%s, mag %s, data-ready %s, mode %s, output %.1f Hz",
+              ORIENT_VERSION_STRING, d->sim ? "simulated " : "", orient_imu_part_name(part), addr, d->rate, d->rate_note,
               orient_mag_part_name(orient_imu_mag_part(&d->imu)),
               d->sim ? "simulated line" : (d->drdy.kind == ORIENT_DRDY_GPIO ? orient_drdy_api() : "timer"),
               d->opt.mode == 0 ? "gyro" : d->opt.mode == 1 ? "6d" : "9d", (double)d->cmd.cfg.rate_hz);

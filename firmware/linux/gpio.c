@@ -14,6 +14,7 @@
 
 #include "orient/linux/clock.h"
 #include "orient/error.h"
+#include "orient/linux/access.h"
 
 #ifndef ORIENT_GPIOD_API
 #define ORIENT_GPIOD_API 0
@@ -65,6 +66,30 @@ static void note_edge(orient_drdy *d, uint64_t t_ns, unsigned long seqno)
 }
 #endif
 
+#if ORIENT_GPIOD_API > 0
+/* "gpio CHIP: open: ERROR; what to do" (access.h), with the node that CHIP names: a path as given, "gpiochip0" and
+ * "0" as /dev/gpiochip0 (a label is named as given). */
+static void open_error(orient_drdy *d, const char *chip, const char *step, unsigned line, bool with_line, int err)
+{
+    char node[128], hint[400];
+    size_t k = 0;
+    while (chip[k] >= '0' && chip[k] <= '9') k++;
+    if (strchr(chip, '/'))
+        snprintf(node, sizeof node, "%s", chip);
+    else if (k > 0 && chip[k] == '\0')
+        snprintf(node, sizeof node, "/dev/gpiochip%s", chip);
+    else
+        snprintf(node, sizeof node, "/dev/%s", chip);
+    (void)orient_access_hint(ORIENT_NODE_GPIO, node, err, hint, sizeof hint);
+    if (with_line)
+        snprintf(d->error, sizeof d->error, "gpio %s line %u: %s: %s%s%s", chip, line, step, strerror(err),
+                 hint[0] ? "; " : "", hint);
+    else
+        snprintf(d->error, sizeof d->error, "gpio %s: %s: %s%s%s", chip, step, strerror(err), hint[0] ? "; " : "",
+                 hint);
+}
+#endif
+
 #if ORIENT_GPIOD_API == 2
 /* "gpiochip0" -> "/dev/gpiochip0"; paths stay as given. */
 static void chip_path(char *out, size_t cap, const char *chip)
@@ -95,7 +120,7 @@ int orient_drdy_open_gpio(orient_drdy *d, const char *chip, unsigned line, doubl
     chip_path(path, sizeof path, chip);
     c = gpiod_chip_open(path);
     if (!c) {
-        snprintf(d->error, sizeof d->error, "gpio %s: open: %s", path, strerror(errno));
+        open_error(d, path, "open", 0, false, errno);
         return ORIENT_EIO;
     }
     step = "line settings";
@@ -128,7 +153,7 @@ int orient_drdy_open_gpio(orient_drdy *d, const char *chip, unsigned line, doubl
     d->kind = ORIENT_DRDY_GPIO;
     return ORIENT_OK;
 fail:
-    snprintf(d->error, sizeof d->error, "gpio %s line %u: %s: %s", path, line, step, strerror(errno));
+    open_error(d, path, step, line, true, errno);
     if (req) gpiod_line_request_release(req);
     gpiod_line_settings_free(ls);
     gpiod_line_config_free(lc);
@@ -186,7 +211,7 @@ int orient_drdy_open_gpio(orient_drdy *d, const char *chip, unsigned line, doubl
     /* gpiod_chip_open_lookup takes a name, a path, a label or a number. */
     c = gpiod_chip_open_lookup(chip);
     if (!c) {
-        snprintf(d->error, sizeof d->error, "gpio %s: open: %s", chip, strerror(errno));
+        open_error(d, chip, "open", 0, false, errno);
         return ORIENT_EIO;
     }
     l = gpiod_chip_get_line(c, line);
@@ -198,8 +223,7 @@ int orient_drdy_open_gpio(orient_drdy *d, const char *chip, unsigned line, doubl
     rc = falling_edge ? gpiod_line_request_falling_edge_events(l, "orientd")
                       : gpiod_line_request_rising_edge_events(l, "orientd");
     if (rc < 0) {
-        snprintf(d->error, sizeof d->error, "gpio %s line %u: request edge events: %s", chip, line,
-                 strerror(errno));
+        open_error(d, chip, "request edge events", line, true, errno);
         gpiod_chip_close(c);
         return ORIENT_EIO;
     }

@@ -15,6 +15,7 @@
 #include <unistd.h>
 
 #include "orient/error.h"
+#include "orient/linux/access.h"
 
 static int real_ioctl(int fd, unsigned long request, void *arg)
 {
@@ -49,7 +50,10 @@ int orient_i2c_open(orient_i2c *b, const char *path, bool force_smbus)
     snprintf(b->path, sizeof b->path, "%s", path);
     b->fd = open(path, O_RDWR | O_CLOEXEC);
     if (b->fd < 0) {
-        snprintf(b->error, sizeof b->error, "i2c %s: open: %s", path, strerror(errno));
+        int err = errno;
+        char hint[400];
+        snprintf(b->error, sizeof b->error, "i2c %s: open: %s; %s", path, strerror(err),
+                 orient_access_hint(ORIENT_NODE_I2C, path, err, hint, sizeof hint));
         return ORIENT_EIO;
     }
     if (do_ioctl(b->fd, I2C_FUNCS, &b->funcs) < 0) {

@@ -17,6 +17,7 @@
 
 #include "orient/linux/clock.h"
 #include "orient/error.h"
+#include "orient/linux/access.h"
 
 speed_t orient_serial_baud_constant(unsigned long baud)
 {
@@ -79,7 +80,10 @@ static int open_tty(orient_serial *s, const char *path, unsigned long baud)
     }
     fd = open(path, O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
     if (fd < 0) {
-        snprintf(s->error, sizeof s->error, "serial %s: open: %s", path, strerror(errno));
+        int err = errno;
+        char hint[400];
+        snprintf(s->error, sizeof s->error, "serial %s: open: %s; %s", path, strerror(err),
+                 orient_access_hint(ORIENT_NODE_SERIAL, path, err, hint, sizeof hint));
         return ORIENT_EIO;
     }
     if (!isatty(fd)) {
@@ -130,14 +134,32 @@ static int open_pty(orient_serial *s, const char *link)
     s->kind = ORIENT_PORT_PTY;
     if (link && link[0]) {
         struct stat st;
-        /* Replace a stale link of ours, never a regular file someone else put there. */
+        /* Replace a stale link (its pty is gone: the orientd that made it has ended), never a regular file
+         * someone else put there, nor a link to a pty that is still open: that is another orientd's port, and
+         * taking it would cut its reader off (and its link would be deleted when we end). */
         if (lstat(link, &st) == 0) {
+            char target[sizeof s->slave_path];
+            struct stat ts;
+            ssize_t n;
             if (!S_ISLNK(st.st_mode)) {
                 snprintf(s->error, sizeof s->error, "pty: --pty-link %s exists and is not a symlink", link);
                 close(s->slave_fd);
                 close(fd);
                 s->kind = ORIENT_PORT_CLOSED;
                 return ORIENT_EINVAL;
+            }
+            n = readlink(link, target, sizeof target - 1);
+            if (n > 0) target[n] = '\0';
+            if (n > 0 && (size_t)n < sizeof target - 1 && stat(target, &ts) == 0 && S_ISCHR(ts.st_mode) &&
+                strcmp(target, s->slave_path) != 0) {
+                snprintf(s->error, sizeof s->error,
+                         "pty: --pty-link %s already points at %s, a pty that is open (another orientd?): stop "
+                         "that one, or choose another --pty-link (remove the link if nothing uses it)",
+                         link, target);
+                close(s->slave_fd);
+                close(fd);
+                s->kind = ORIENT_PORT_CLOSED;
+                return ORIENT_ESTATE;
             }
             unlink(link);
         }

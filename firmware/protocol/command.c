@@ -68,6 +68,7 @@ void orient_cmd_init(orient_cmd_state *st, float sensor_rate_hz, const char *par
     for (int i = 0; part && i < 15 && part[i]; i++) st->part[i] = part[i];
     for (int i = 0; i < 3; i++) st->fw_version[i] = fw_version ? fw_version[i] : 0;
     st->crc_errors = st->rejected = 0;
+    st->why = NULL;
     st->calibrating = false;
     st->cal_cmd_seq = 0;
     st->cal_seconds = 0.0f;
@@ -118,12 +119,88 @@ static bool is_query(uint8_t cmd)
     return cmd == ORIENT_CMD_GET_VERSION || cmd == ORIENT_CMD_GET_CONFIG || cmd == ORIENT_CMD_GET_STATUS;
 }
 
-/* 3x3 determinant of a row-major matrix, in double so that the singularity test is not rounding-limited. */
-static double det3(const float *m)
+const char *orient_cmd_rate_problem(float sensor_rate_hz, float hz)
 {
-    double a = (double)m[0], b = (double)m[1], c = (double)m[2], d = (double)m[3], e = (double)m[4],
-           f = (double)m[5], g = (double)m[6], h = (double)m[7], i = (double)m[8];
-    return a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g);
+    if (!isfinite(hz) || !(hz > 0.0f)) return "the rate must be a positive finite number of Hz";
+    if (hz < ORIENT_CMD_MIN_RATE_HZ) return "the rate is below the lowest output rate, 0.1 Hz";
+    if (hz > sensor_rate_hz) return "the rate is above the sensor rate (the output is the sensor rate / N)";
+    return NULL;
+}
+
+const char *orient_cmd_calib_problem(const orient_sensor_calib *c)
+{
+    double m[9], s = 0.0, fro2 = 0.0, adj2 = 0.0, det, cof[9];
+    if (!all_finite(c->offset, 3) || !all_finite(c->matrix, 9)) return "calibration values must be finite";
+    for (int i = 0; i < 3; i++) {
+        if (fabs((double)c->offset[i]) > ORIENT_CAL_OFFSET_MAX) return "calibration offset beyond +-1e4";
+    }
+    for (int i = 0; i < 9; i++) {
+        double a = fabs((double)c->matrix[i]);
+        if (a > s) s = a;
+    }
+    if (s > ORIENT_CAL_MATRIX_MAX) return "calibration matrix entry beyond +-1000 (a sensor's scale is near 1)";
+    if (s < ORIENT_CAL_MATRIX_MIN) return "calibration matrix is zero or all its entries are below 1e-3";
+    /* Scaled by the largest entry, every |m| <= 1: the cofactors and the determinant cannot overflow, and the
+     * condition number below does not depend on the scale. */
+    for (int i = 0; i < 9; i++) {
+        m[i] = (double)c->matrix[i] / s;
+        fro2 += m[i] * m[i];
+    }
+    cof[0] = m[4] * m[8] - m[5] * m[7];
+    cof[1] = m[5] * m[6] - m[3] * m[8];
+    cof[2] = m[3] * m[7] - m[4] * m[6];
+    cof[3] = m[2] * m[7] - m[1] * m[8];
+    cof[4] = m[0] * m[8] - m[2] * m[6];
+    cof[5] = m[1] * m[6] - m[0] * m[7];
+    cof[6] = m[1] * m[5] - m[2] * m[4];
+    cof[7] = m[2] * m[3] - m[0] * m[5];
+    cof[8] = m[0] * m[4] - m[1] * m[3];
+    for (int i = 0; i < 9; i++) adj2 += cof[i] * cof[i];
+    det = m[0] * cof[0] + m[1] * cof[1] + m[2] * cof[2];
+    /* ||M||_F ||M^-1||_F = ||M||_F ||adj M||_F / |det M|; compared without dividing (det may be 0). */
+    if (!(fabs(det) * ORIENT_CAL_COND_MAX >= sqrt(fro2 * adj2)))
+        return "calibration matrix is singular or nearly so (condition number above 1e4)";
+    return NULL;
+}
+
+static bool item_is(const char *p, size_t n, const char *name)
+{
+    size_t k = 0;
+    for (; k < n && name[k]; k++) {
+        char ch = p[k];
+        if (ch >= 'A' && ch <= 'Z') ch = (char)(ch - 'A' + 'a');
+        if (ch != name[k]) return false;
+    }
+    return k == n && name[k] == '\0';
+}
+
+int orient_cmd_content_parse(const char *text, uint8_t *bits)
+{
+    uint8_t b = 0;
+    int items = 0, none = 0;
+    const char *p = text;
+    if (!text) return -1;
+    for (;;) {
+        const char *s, *e;
+        while (*p == ' ' || *p == '\t') p++;
+        s = p;
+        while (*p && *p != ',') p++;
+        e = p;
+        while (e > s && (e[-1] == ' ' || e[-1] == '\t')) e--;
+        if (e == s) return -1; /* an empty item: "", "euler,", ",bias" */
+        if (item_is(s, (size_t)(e - s), "euler")) b |= ORIENT_OUT_EULER;
+        else if (item_is(s, (size_t)(e - s), "bias")) b |= ORIENT_OUT_BIAS;
+        else if (item_is(s, (size_t)(e - s), "std") || item_is(s, (size_t)(e - s), "uncertainty")) b |= ORIENT_OUT_STD;
+        else if (item_is(s, (size_t)(e - s), "all")) b |= ORIENT_OUT_ALL;
+        else if (item_is(s, (size_t)(e - s), "none")) none++;
+        else return -1;
+        items++;
+        if (*p == '\0') break;
+        p++; /* the comma */
+    }
+    if (none && items > 1) return -1; /* "none" stands alone */
+    *bits = b;
+    return 0;
 }
 
 bool orient_cmd_handle(orient_cmd_state *st, const orient_message *cmd, const orient_msg_status *status,
@@ -135,6 +212,7 @@ bool orient_cmd_handle(orient_cmd_state *st, const orient_message *cmd, const or
     uint8_t s = ORIENT_REPLY_OK;
 
     *actions = 0;
+    st->why = NULL;
     reply_init(reply, cmd, ORIENT_REPLY_OK);
     if (cmd->h.type != ORIENT_MSG_COMMAND) {
         /* Not a command: callers filter with orient_cmd_accept_frame; answer defensively anyway. */
@@ -163,7 +241,7 @@ bool orient_cmd_handle(orient_cmd_state *st, const orient_message *cmd, const or
         float hz, eff;
         if ((s = need_len(c, 4)) != ORIENT_REPLY_OK) break;
         hz = rd_f32(a);
-        if (!isfinite(hz) || !(hz > 0.0f) || hz > cfg->sensor_rate_hz) {
+        if ((st->why = orient_cmd_rate_problem(cfg->sensor_rate_hz, hz)) != NULL) {
             s = ORIENT_REPLY_BAD_ARGUMENT;
             break;
         }
@@ -226,15 +304,17 @@ bool orient_cmd_handle(orient_cmd_state *st, const orient_message *cmd, const or
     }
     case ORIENT_CMD_SET_CALIBRATION: {
         orient_sensor_calib cal;
-        double det;
         if ((s = need_len(c, 49)) != ORIENT_REPLY_OK) break;
         for (int i = 0; i < 3; i++) cal.offset[i] = rd_f32(a + 1 + 4 * i);
         for (int i = 0; i < 9; i++) cal.matrix[i] = rd_f32(a + 13 + 4 * i);
-        det = det3(cal.matrix);
-        /* A singular matrix would collapse a measurement direction: refuse it (|det| of a real sensor's
-         * scale/misalignment matrix is near 1). */
-        if (a[0] > ORIENT_SENSOR_MAG || !all_finite(cal.offset, 3) || !all_finite(cal.matrix, 9) ||
-            !isfinite(det) || fabs(det) < 1e-6) {
+        if (a[0] > ORIENT_SENSOR_MAG) {
+            st->why = "calibration sensor must be 0 (gyro), 1 (acc) or 2 (mag)";
+            s = ORIENT_REPLY_BAD_ARGUMENT;
+            break;
+        }
+        /* Checked in double on the scaled matrix (orient_cmd_calib_problem): a matrix of 1e38 entries, whose float
+         * determinant overflows, is refused like a singular one. */
+        if ((st->why = orient_cmd_calib_problem(&cal)) != NULL) {
             s = ORIENT_REPLY_BAD_ARGUMENT;
             break;
         }
@@ -290,6 +370,7 @@ bool orient_cmd_handle(orient_cmd_state *st, const orient_message *cmd, const or
     if (s != ORIENT_REPLY_OK) {
         *actions = 0;
         reply->ndata = 0;
+        if (!st->why && s == ORIENT_REPLY_BAD_ARGUMENT) st->why = "wrong argument length or a value out of range";
         if (s == ORIENT_REPLY_BAD_ARGUMENT || s == ORIENT_REPLY_UNKNOWN_COMMAND) st->rejected++;
     }
     reply->status = s;

@@ -4,8 +4,10 @@
  * docs/PROTOCOL.md, malformed and unknown commands answered with an error reply, gyro calibration, and random
  * commands / random bytes on the command path (no crash, no hang, state unchanged by every rejected command).
  */
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "check.h"
@@ -589,6 +591,128 @@ static void test_end_to_end(void)
           "reply round trip");
 }
 
+
+/* The shared limits (tests/vectors/protocol/command_limits.txt): content names, SET_RATE's range and the
+ * calibration check, each case through the check function and through the command itself. Issue 12 item 5:
+ * `calibration acc 1e38 0 0 1e38 0 0 0 1e38 0 0 0 1e38` (its float determinant overflows) and `rate 1e-30` were
+ * accepted. */
+static void test_limits_vectors(void)
+{
+    const char *path = ORIENT_SOURCE_DIR "/tests/vectors/protocol/command_limits.txt";
+    char line[512];
+    long lineno = 0;
+    int ncontent = 0, nrate = 0, ncalib = 0;
+    FILE *fp = fopen(path, "r");
+    CHECK_MSG(fp != NULL, "open %s", path);
+    if (!fp) return;
+    while (fgets(line, sizeof line, fp)) {
+        char kind[16], a1[64], a2[64];
+        int off = 0;
+        lineno++;
+        if (line[0] == '#' || line[0] == '\n') continue;
+        if (sscanf(line, "%15s %63s %63s %n", kind, a1, a2, &off) < 3) {
+            CHECK_MSG(0, "%s:%ld: malformed line", path, lineno);
+            continue;
+        }
+        if (!strcmp(kind, "content")) {
+            uint8_t bits = 0xEE;
+            int want = atoi(a2), rc = orient_cmd_content_parse(a1, &bits);
+            CHECK_MSG(want < 0 ? (rc == -1 && bits == 0xEE) : (rc == 0 && bits == (uint8_t)want),
+                      "%s:%ld: content '%s': rc %d bits %u, want %d", path, lineno, a1, rc, bits, want);
+            ncontent++;
+        } else if (!strcmp(kind, "rate")) {
+            float sensor = strtof(a2, NULL), hz;
+            char hzs[64];
+            bool ok = !strcmp(a1, "ok");
+            orient_cmd_state st;
+            uint8_t arg[4];
+            if (sscanf(line + off, "%63s", hzs) != 1) {
+                CHECK_MSG(0, "%s:%ld: rate without HZ", path, lineno);
+                continue;
+            }
+            errno = 0;
+            hz = strtof(hzs, NULL); /* 1e39 does not fit a float32: inf, as the wire would carry it */
+            CHECK_MSG((orient_cmd_rate_problem(sensor, hz) == NULL) == ok, "%s:%ld: rate %s on %g Hz: want %s", path,
+                      lineno, hzs, (double)sensor, a1);
+            orient_cmd_init(&st, sensor, "sim", FW);
+            put_f(arg, hz);
+            if (ok) {
+                orient_message m = mk(5, ORIENT_CMD_SET_RATE, arg, 4);
+                result r = run(&st, &m, NULL);
+                float eff = get_f(r.r.data);
+                /* The rate in effect is reported, and within a factor 2 of the request (sensor / round(sensor/hz)). */
+                CHECK_MSG(r.r.status == 0 && r.r.ndata == 4 && eff == st.cfg.rate_hz && eff <= sensor &&
+                              eff >= 0.5f * hz && eff <= 2.0f * hz && st.why == NULL,
+                          "%s:%ld: SET_RATE %s: status %u eff %g", path, lineno, hzs, r.r.status, (double)eff);
+            } else {
+                expect_reject(&st, "SET_RATE limits vector", ORIENT_CMD_SET_RATE, arg, 4, ORIENT_REPLY_BAD_ARGUMENT);
+                CHECK_MSG(st.why != NULL && strstr(st.why, "rate") != NULL, "%s:%ld: SET_RATE %s: no reason", path,
+                          lineno, hzs);
+            }
+            nrate++;
+        } else if (!strcmp(kind, "calib")) {
+            orient_sensor_calib c;
+            float v[12];
+            const char *p = line + off;
+            int n = 0;
+            bool ok = !strcmp(a1, "ok");
+            for (; n < 12; n++) {
+                char *end;
+                v[n] = strtof(p, &end);
+                if (end == p) break;
+                p = end;
+            }
+            if (n != 12) {
+                CHECK_MSG(0, "%s:%ld: calib needs 12 numbers (has %d)", path, lineno, n);
+                continue;
+            }
+            memcpy(c.offset, v, sizeof c.offset);
+            memcpy(c.matrix, v + 3, sizeof c.matrix);
+            CHECK_MSG((orient_cmd_calib_problem(&c) == NULL) == ok, "%s:%ld: calib %s: want %s (%s)", path, lineno,
+                      a2, a1, orient_cmd_calib_problem(&c) ? orient_cmd_calib_problem(&c) : "accepted");
+            for (int sensor = 0; sensor < 3; sensor++) {
+                orient_cmd_state st;
+                uint8_t arg[49];
+                orient_cmd_init(&st, 200.0f, "sim", FW);
+                arg[0] = (uint8_t)sensor;
+                for (int i = 0; i < 12; i++) put_f(arg + 1 + 4 * i, v[i]);
+                if (ok) {
+                    orient_message m = mk(6, ORIENT_CMD_SET_CALIBRATION, arg, 49);
+                    result r = run(&st, &m, NULL);
+                    CHECK_MSG(r.r.status == 0 && r.act == ORIENT_ACT_CALIBRATION &&
+                                  memcmp(st.cfg.calib[sensor].matrix, c.matrix, sizeof c.matrix) == 0,
+                              "%s:%ld: SET_CALIBRATION %s sensor %d", path, lineno, a2, sensor);
+                } else {
+                    expect_reject(&st, a2, ORIENT_CMD_SET_CALIBRATION, arg, 49, ORIENT_REPLY_BAD_ARGUMENT);
+                    CHECK_MSG(st.why != NULL && strstr(st.why, "calibration") != NULL, "%s:%ld: %s: no reason", path,
+                              lineno, a2);
+                }
+            }
+            ncalib++;
+        } else {
+            CHECK_MSG(0, "%s:%ld: unknown kind '%s'", path, lineno, kind);
+        }
+    }
+    fclose(fp);
+    CHECK_MSG(ncontent >= 10 && nrate >= 10 && ncalib >= 20, "vectors read: %d content, %d rate, %d calib", ncontent,
+              nrate, ncalib);
+    {
+        /* The old check: the float matrix of 1e38 has an infinite determinant in float (and 1e114 in double,
+         * which passed |det| >= 1e-6); the new one refuses it for its scale, without computing that product. */
+        const float big = 1e38f;
+        float fdet = big * big * big;
+        orient_sensor_calib c = {{0, 0, 0}, {1e38f, 0, 0, 0, 1e38f, 0, 0, 0, 1e38f}};
+        CHECK(isinf(fdet));
+        CHECK(orient_cmd_calib_problem(&c) != NULL);
+        /* Spaces around items are allowed; an empty text is not. */
+        {
+            uint8_t bits = 0;
+            CHECK(orient_cmd_content_parse(" euler , std ", &bits) == 0 && bits == 5);
+            CHECK(orient_cmd_content_parse("", &bits) == -1 && orient_cmd_content_parse(NULL, &bits) == -1);
+        }
+    }
+}
+
 int main(void)
 {
     const uint16_t one = 1;
@@ -602,5 +726,6 @@ int main(void)
     test_random_commands();
     test_random_bytes();
     test_end_to_end();
+    test_limits_vectors();
     return check_report("test_command");
 }

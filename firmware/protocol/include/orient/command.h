@@ -92,12 +92,29 @@ typedef struct {
 #define ORIENT_CAL_REST_ACC_DRIFT 0.1f /* m/s^2 */
 #define ORIENT_CAL_REST_MAG_DRIFT 1.0f /* uT */
 
+/* Limits of SET_RATE / --out-rate: ORIENT_CMD_MIN_RATE_HZ <= hz <= the sensor rate. Below it a stream would look
+ * dead (one frame every 10 s and more); a rate outside the range is refused, never clamped. */
+#define ORIENT_CMD_MIN_RATE_HZ 0.1f
+
+/* Limits of a calibration (SET_CALIBRATION and orientd's --*-offset / --*-matrix flags), checked in double on the
+ * matrix scaled by its largest entry, so that no product can overflow however large the floats are:
+ * - every value finite; every |offset| <= ORIENT_CAL_OFFSET_MAX (in the sensor's unit: rad/s, m/s^2, uT);
+ * - the largest |matrix entry| within [ORIENT_CAL_MATRIX_MIN, ORIENT_CAL_MATRIX_MAX] (a scale/misalignment matrix
+ *   of a real sensor is near the identity; 1e38 would turn every reading into infinity and freeze the estimate);
+ * - the Frobenius condition number ||M|| ||M^-1|| (scale-invariant; 3 for a rotation) <= ORIENT_CAL_COND_MAX, so
+ *   that no measurement direction is collapsed (a singular or nearly singular matrix). */
+#define ORIENT_CAL_OFFSET_MAX 1.0e4
+#define ORIENT_CAL_MATRIX_MAX 1.0e3
+#define ORIENT_CAL_MATRIX_MIN 1.0e-3
+#define ORIENT_CAL_COND_MAX 1.0e4
+
 typedef struct {
     orient_device_config cfg;
     char part[16];           /* IMU name for GET_VERSION, NUL-padded */
     uint8_t fw_version[3];
     uint32_t crc_errors;     /* command-path frames with bad COBS or bad CRC (STATUS cmd_crc_errors) */
     uint32_t rejected;       /* other dropped frames + commands answered UNKNOWN/BAD_ARGUMENT (cmd_rejected) */
+    const char *why;         /* after orient_cmd_handle: why the command was refused (a static string), else NULL */
     /* gyro calibration in progress */
     bool calibrating;
     uint16_t cal_cmd_seq;
@@ -115,6 +132,19 @@ void orient_cmd_init(orient_cmd_state *st, float sensor_rate_hz, const char *par
 
 /* Output decimation for a requested rate: round(sensor/hz), at least 1. */
 uint32_t orient_cmd_decimation(float sensor_rate_hz, float hz);
+
+/* NULL when hz is a rate the output can run at (ORIENT_CMD_MIN_RATE_HZ <= hz <= sensor rate, finite), else why
+ * not (a static string). */
+const char *orient_cmd_rate_problem(float sensor_rate_hz, float hz);
+
+/* NULL when c is a usable calibration (the limits above), else why not (a static string). */
+const char *orient_cmd_calib_problem(const orient_sensor_calib *c);
+
+/* ORIENTATION content from its names: a comma-separated list of euler, bias, std (also "uncertainty"), all, none
+ * (spaces around items allowed, none only alone). The one parser of these names on the device side (orientd
+ * --content and its config file); the host's `orient send content` takes the same names (shared vectors:
+ * tests/vectors/protocol/content_names.txt). Returns 0 with *bits set, or -1 (then *bits is unchanged). */
+int orient_cmd_content_parse(const char *text, uint8_t *bits);
 
 /* Account a frame that arrived on the command path and was dropped (r != OK), or accepted but is not a COMMAND.
  * Returns true when msg is a COMMAND to hand to orient_cmd_handle. */
