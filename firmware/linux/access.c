@@ -53,15 +53,20 @@ static char *denied(orient_node_kind kind, const char *path, char *buf, size_t n
     if (node_group(path, grp, sizeof grp, &mode) == 0 && strcmp(grp, "root") != 0 && (mode & 0060)) {
         snprintf(buf, n,
                  "%s belongs to group %s (mode %04o): add the user that runs orientd to it (sudo usermod -aG %s "
-                 "USER, then log in again; the systemd unit's user gets it from firmware/linux/60-orientd.rules, "
+                 "USER, then log in again; orientd.service's user gets it from orientd.sysusers.conf, "
                  "docs/BOARD.md)",
                  path, grp, mode, grp);
+    } else if (kind == ORIENT_NODE_SERIAL) {
+        snprintf(buf, n,
+                 "%s is for root only here: give it to group dialout (a udev rule, as 60-orientd.rules does for a "
+                 "USB board) and add the user to dialout, or run as root (docs/BOARD.md)",
+                 path);
     } else {
         snprintf(buf, n,
                  "%s is for root only here (no %s group gives access): install firmware/linux/60-orientd.rules "
-                 "(udev; it gives the orientd group access) and add the user to that group, or run as root "
-                 "(docs/BOARD.md)",
-                 path, usual[kind]);
+                 "(udev: group %s, mode 0660) and add the user to group %s (sudo usermod -aG %s USER; "
+                 "orientd.sysusers.conf creates the group), or run as root (docs/BOARD.md)",
+                 path, usual[kind], usual[kind], usual[kind], usual[kind]);
     }
     return buf;
 }
