@@ -15,6 +15,7 @@ The binary is $ORIENT_BUILD_DIR/orientd (default <repo>/build/orientd).
 """
 import math
 import os
+import re
 import select
 import shutil
 import signal
@@ -40,6 +41,16 @@ GAP = 1 << 5
 
 
 # ------------------------------------------------------------------------------------------------ helpers
+def shim_env():
+    """LD_PRELOAD for the emulated i2c-dev adapter /dev/i2c-7 (under an ASan build, the sanitizer runtime first)."""
+    libs = [str(SHIM)]
+    r = subprocess.run(["ldd", str(ORIENTD)], capture_output=True, text=True)
+    m = re.search(r"(\S*libasan\.so\S*) => (\S+)", r.stdout)
+    if m:
+        libs.insert(0, m.group(2))
+    return dict(os.environ, LD_PRELOAD=":".join(libs), ORIENT_SHIM_DEV="/dev/i2c-7")
+
+
 def write_trace(path: Path, t, rate_meta=None, tilt_deg=10.0, rate_z=0.2):
     """A trace turning at rate_z rad/s about z from a tilt about x, exact truth, at the times t."""
     t = np.asarray(t, dtype=float)
@@ -335,7 +346,7 @@ def test_missing_nodes_say_what_to_do(trace200):
 
 @pytest.mark.skipif(not SHIM.exists(), reason=f"{SHIM} not built")
 def test_missing_gpio_chip_says_what_to_do():
-    env = dict(os.environ, LD_PRELOAD=str(SHIM), ORIENT_SHIM_DEV="/dev/i2c-7")
+    env = shim_env()
     p = subprocess.run([str(ORIENTD), "--imu", "mpu9250", "--bus", "/dev/i2c-7", "--rate", "200", "--port", "-",
                         "--gpio-chip", "gpiochip97", "--gpio-line", "3"], capture_output=True, text=True, timeout=30,
                        env=env, stdin=subprocess.DEVNULL)
@@ -347,7 +358,7 @@ def test_missing_gpio_chip_says_what_to_do():
 
 @pytest.mark.skipif(not SHIM.exists(), reason=f"{SHIM} not built")
 def test_hardware_rate_beyond_part_refused():
-    env = dict(os.environ, LD_PRELOAD=str(SHIM), ORIENT_SHIM_DEV="/dev/i2c-7")
+    env = shim_env()
     p = subprocess.run([str(ORIENTD), "--imu", "mpu9250", "--bus", "/dev/i2c-7", "--rate", "100000", "--port", "-"],
                        capture_output=True, text=True, timeout=30, env=env, stdin=subprocess.DEVNULL)
     assert p.returncode == 1
