@@ -10,12 +10,13 @@
  * A bad trace gives one line on stderr and exit status 1; bad arguments exit status 2.
  */
 #include <errno.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "orient/ahrs.h"
-#include "orient/quat.h"
+#include "orient/batch.h"
 #include "ahrs_params.h"
 #include "replay.h"
 #include "trace.h"
@@ -63,6 +64,13 @@ static char *put_fixed(char *p, double x, int dec)
         p += dec;
     }
     return p;
+}
+
+/* t as written: 16 significant digits below 1e10 s (at least 6 decimals, so a Unix-epoch timestamp keeps better
+ * than microsecond resolution; typical values stay short: 0.0035, not 0.0035000000000000001), 17 above. */
+static char *put_time(char *p, double t)
+{
+    return p + snprintf(p, 40, fabs(t) < 1e10 ? "%.16g" : "%.17g", t);
 }
 
 int orientd_replay_main(int argc, char **argv)
@@ -130,39 +138,25 @@ int orientd_replay_main(int argc, char **argv)
     setvbuf(stdout, outbuf, _IOFBF, sizeof outbuf);
     fputs("t,qw,qx,qy,qz,bx,by,bz,incl_std,heading_std,flags\n", stdout);
 
-    static orient_ahrs ahrs;
-    orient_ahrs_init(&ahrs, &settings, mode);
+    static orient_batch run; /* the per-sample rule shared with the Python API (orient/batch.h) */
+    orient_batch_init(&run, &settings, mode);
     orient_trace_sample s;
     int rc;
-    long n = 0;
-    uint32_t flags = 0;
     while ((rc = orient_trace_next(&tr, &s)) == 1) {
-        if (n == 0 && mode == ORIENT_MODE_GYRO && s.has_truth) {
-            orient_ahrs_set_quat(&ahrs, s.truth); /* the contract: start from the truth's first row */
-        }
-        if (s.has_gyr) {
-            flags = orient_ahrs_update(&ahrs, s.t, s.gyr, s.has_acc ? &s.acc : NULL, s.has_mag ? &s.mag : NULL);
-        } else {
-            /* no rate at this sample: nothing to integrate; the row repeats the estimate, marked */
-            flags = orient_ahrs_flags(&ahrs) | ORIENT_AHRS_BAD_INPUT;
-        }
-        orient_quat q = orient_ahrs_quat(&ahrs);
-        orient_vec3 b = orient_ahrs_bias(&ahrs);
-        orient_real si, sh;
-        orient_ahrs_uncertainty(&ahrs, &si, &sh);
+        orient_batch_row r = orient_batch_step(&run, s.t, s.has_gyr ? &s.gyr : NULL, s.has_acc ? &s.acc : NULL,
+                                               s.has_mag ? &s.mag : NULL, s.has_truth ? &s.truth : NULL);
         char line[320], *p = line;
-        p += snprintf(p, 40, "%.10g", s.t);
-        const double v[8] = {(double)q.w, (double)q.x, (double)q.y, (double)q.z,
-                             (double)b.x, (double)b.y, (double)b.z, (double)si};
+        p = put_time(p, s.t);
+        const double v[8] = {(double)r.q.w, (double)r.q.x, (double)r.q.y, (double)r.q.z,
+                             (double)r.bias.x, (double)r.bias.y, (double)r.bias.z, (double)r.incl_std};
         for (int i = 0; i < 8; i++) {
             *p++ = ',';
             p = put_fixed(p, v[i], i < 4 ? 9 : 7);
         }
         *p++ = ',';
-        p = put_fixed(p, (double)sh, 7);
-        p += snprintf(p, 16, ",%u\n", (unsigned)flags);
+        p = put_fixed(p, (double)r.heading_std, 7);
+        p += snprintf(p, 16, ",%u\n", (unsigned)r.flags);
         fwrite(line, 1, (size_t)(p - line), stdout);
-        n++;
     }
     if (rc < 0) {
         fflush(stdout);
