@@ -774,19 +774,24 @@ static int load_trace(orientd *d)
         return -1;
     }
     if (d->opt.rate <= 0) {
-        if (tr.rate_hz > 0) {
+        /* The median sample interval: (rows - 1) / span would make one long gap (a 1-hour pause in a 100 Hz trace)
+         * a 3.9 Hz sensor. The t column is authoritative (CONVENTIONS.md); # rate_hz, the nominal rate, is taken
+         * where it agrees with it (within 2 %: jitter, rounding of the intervals). */
+        double med = median_dt(d->rows, d->nrows), est;
+        if (!(med > 0)) {
+            logmsg("%s: cannot infer the sample rate (out of memory); give --rate", d->opt.trace);
+            orient_trace_close(&tr);
+            return -1;
+        }
+        est = 1.0 / med;
+        if (tr.rate_hz > 0 && fabs(tr.rate_hz / est - 1.0) <= 0.02) {
             d->opt.rate = tr.rate_hz;
             d->rate_from = "the trace's # rate_hz";
         } else {
-            /* The median sample interval: (rows - 1) / span would make one long gap (a 1-hour pause in a 100 Hz
-             * trace) a 3.9 Hz sensor. */
-            double med = median_dt(d->rows, d->nrows);
-            if (!(med > 0)) {
-                logmsg("%s: cannot infer the sample rate (out of memory); give --rate", d->opt.trace);
-                orient_trace_close(&tr);
-                return -1;
-            }
-            d->opt.rate = 1.0 / med;
+            if (tr.rate_hz > 0)
+                logmsg("%s: # rate_hz %g disagrees with its t column (median interval %g s, %g Hz): the sensor "
+                       "runs at %g Hz (--rate sets it)", d->opt.trace, tr.rate_hz, med, est, est);
+            d->opt.rate = est;
             d->rate_from = "the trace's rate (1 / its median sample interval)";
         }
     }

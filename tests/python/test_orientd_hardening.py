@@ -388,10 +388,16 @@ def test_sensor_rate_from_median_interval(tmp):
     trace = write_trace(tmp / "jitter.csv", t)
     p = run(["--imu", "sim", "--trace", trace, "--port", "-", "--fast", "--count", "5"])
     assert p.returncode == 0 and "200.0 Hz" in p.stderr.decode(), p.stderr
-    # # rate_hz metadata wins where present.
-    trace = write_trace(tmp / "meta.csv", np.arange(200) / 200.0, rate_meta=100)
+    # # rate_hz is taken where it agrees with the t column (the nominal 285.714 of a BROAD import, not 285.7 Hz)...
+    trace = write_trace(tmp / "meta.csv", np.arange(400) * 0.0035, rate_meta=285.714)
     p = run(["--imu", "sim", "--trace", trace, "--port", "-", "--fast", "--count", "5"])
-    assert p.returncode == 0 and "100.0 Hz" in p.stderr.decode(), p.stderr
+    assert p.returncode == 0 and "(the trace's # rate_hz 285.714 Hz: the part's nearest rate)" in p.stderr.decode()
+    # ... and where it does not, the t column wins (it is authoritative), and that is said.
+    trace = write_trace(tmp / "meta_wrong.csv", np.arange(400) / 200.0, rate_meta=100)
+    p = run(["--imu", "sim", "--trace", trace, "--port", "-", "--fast", "--count", "5"])
+    err = p.stderr.decode()
+    assert p.returncode == 0 and "at 0x68, 200.0 Hz, " in err, err
+    assert "# rate_hz 100 disagrees with its t column (median interval 0.005 s, 200 Hz)" in err, err
 
 
 def _wait_link(link: Path, proc, timeout=10.0):
