@@ -27,8 +27,10 @@ from __future__ import annotations
 import io
 import math
 import os
+from collections import deque
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
-from typing import IO, Callable, Dict, List, Optional, Sequence, Tuple, Union
+from typing import IO, Callable, Deque, Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -37,6 +39,13 @@ __all__ = ["CsvError", "Table", "Chunk", "read_table", "parse_numbers", "CHUNK_B
 CHUNK_BYTES = 2 << 20
 """Bytes of whole lines parsed at a time (small enough for the temporaries to stay in cache; they are about
 12x this)."""
+
+PARSE_BATCH = 1 << 16
+"""Fields given to :func:`parse_numbers` at a time: its temporaries (about 60 bytes a field) then fit in a CPU
+cache, which makes it twice as fast as on a whole block."""
+
+THREADS = 0
+"""Threads that parse blocks (0: up to 4, as many as there are CPUs; 1: none)."""
 
 PathOrFile = Union[str, "os.PathLike[str]", IO[str], IO[bytes]]
 
@@ -71,7 +80,8 @@ def _tables():
 _POP, _CTZ, _LOW, _UPTO, _TAIL, _POW10 = _tables()
 _UPTO16 = _UPTO.view("V16").reshape(17)  # one 16-byte item per row: a 1-D take is much faster than a 2-D one
 _TAIL16 = _TAIL.view("V16").reshape(17)
-_SIGN = np.array([1.0, -1.0])
+_DIV = np.array([10.0 ** -k if k < 0 else 1.0 for k in range(-22, 23)])  # index e10 + 22
+_MUL = np.array([10.0 ** k if k > 0 else 1.0 for k in range(-22, 23)])
 _M1 = np.uint64(0x0F0F0F0F0F0F0F0F)
 _M2 = np.uint64(0x00FF00FF00FF00FF)
 _M3 = np.uint64(0x0000FFFF0000FFFF)
@@ -164,10 +174,11 @@ def parse_numbers(buf: np.ndarray, starts: np.ndarray, lengths: np.ndarray) -> T
     m = w[:, 0] * _E8 + w[:, 1]
     del w
     v = m.astype(np.float64)
-    scale = _POW10[np.minimum(np.abs(e10), 22)]
-    np.divide(v, scale, out=values, where=e10 <= 0)
-    np.multiply(v, scale, out=values, where=e10 > 0)
-    np.negative(values, out=values, where=(neg & np.uint16(1)) != 0)
+    v *= 1.0 - 2.0 * (neg & np.uint16(1))     # the sign (of zero too, as float() gives "-0" -> -0.0)
+    # One exact division or multiplication by a power of ten (no masked ufuncs: both tables, one of them 1).
+    ix = (np.clip(e10, -22, 22) + 22).astype(np.intp)
+    np.divide(v, _DIV[ix], out=values)
+    values *= _MUL[ix]
     values[ln == 0] = np.nan
     slow = np.flatnonzero(~ok & (ln > 0))
     return values, slow
@@ -373,47 +384,70 @@ def _read(src: _Source, header_check, want, strict, check, keep, progress, what,
     line_no = header_line + 1                    # file line number of pending's first line
     rows_total = 0
     need_more = False
-    while True:
-        while not at_eof and (need_more or len(pending) < chunk_bytes):
-            more = src.read(chunk_bytes)
-            need_more = False
-            if not more:
-                at_eof = True
-                break
-            done_bytes += len(more)
-            pending += more
-        if at_eof:
-            block, pending = _normalize(pending), b""
-        else:
-            cut = pending.rfind(b"\n") + 1
-            if cut == 0:
-                need_more = True
-                continue
-            block, pending = _normalize(pending[:cut]), pending[cut:]
-        body = block.rstrip()
-        if body:
-            _check_utf8(body, name, line_no)
-            vals, nrows, ends, data = _parse_block(body + b"\n", line_no, ncol, header, names, cols, strict_set,
-                                                   text_cols, name)
-            if check is not None:
-                check(Chunk(name, line_no, vals, seen, data, ends))
-            for c in out:
-                if c not in text_cols:
-                    out[c].append(vals[c])
-            del vals, ends, data
-            rows_total += nrows
-            line_no += nrows
+    # Blocks are parsed by a few threads (numpy releases the GIL in its loops) and handed on in file order, so the
+    # checks see the rows in order and the first bad block in the file is the one reported.
+    workers = THREADS if THREADS > 0 else min(4, os.cpu_count() or 1)
+    pool = ThreadPoolExecutor(workers) if workers > 1 and (src.size is None or src.size > 2 * chunk_bytes) else None
+    queue: Deque = deque()
+
+    def submit(body: bytes, first: int):
+        args = (body + b"\n", first, ncol, header, names, cols, strict_set, text_cols, name)
+        return pool.submit(_parse_block, *args) if pool is not None else _parse_block(*args)
+
+    def finish(item) -> None:
+        nonlocal rows_total
+        job, first, done = item
+        vals, nrows, ends, data = job.result() if pool is not None else job
+        if check is not None:
+            check(Chunk(name, first, vals, seen, data, ends))
+        for c in out:
+            if c not in text_cols:
+                out[c].append(vals[c])
+        rows_total += nrows
         if progress is not None:
-            progress(done_bytes, src.size)
-        if at_eof:
-            break
-        # Blank lines at the end of a block: an error only if more data follows them, so they go back in front
-        # of the rest (the next block then starts with them and the row pass names the first one).
-        tail = block[len(body):]
-        held = tail[tail.find(b"\n") + 1:] if body else tail
-        if held:
-            pending = held + pending
-            need_more = not body  # a block of blank lines only: read on, or this would never end
+            progress(done, src.size)
+
+    try:
+        while True:
+            while not at_eof and (need_more or len(pending) < chunk_bytes):
+                more = src.read(chunk_bytes)
+                need_more = False
+                if not more:
+                    at_eof = True
+                    break
+                done_bytes += len(more)
+                pending += more
+            if at_eof:
+                block, pending = _normalize(pending), b""
+            else:
+                cut = pending.rfind(b"\n") + 1
+                if cut == 0:
+                    need_more = True
+                    continue
+                block, pending = _normalize(pending[:cut]), pending[cut:]
+            body = block.rstrip()
+            if body:
+                _check_utf8(body, name, line_no)
+                queue.append((submit(body, line_no), line_no, done_bytes - len(pending)))
+                line_no += body.count(b"\n") + 1
+                while len(queue) > (workers if pool is not None else 0):
+                    finish(queue.popleft())
+            if at_eof:
+                break
+            # Blank lines at the end of a block: an error only if more data follows them, so they go back in
+            # front of the rest (the next block then starts with them and the row pass names the first one).
+            tail = block[len(body):]
+            held = tail[tail.find(b"\n") + 1:] if body else tail
+            if held:
+                pending = held + pending
+                need_more = not body  # a block of blank lines only: read on, or this would never end
+        while queue:
+            finish(queue.popleft())
+    finally:
+        if pool is not None:
+            pool.shutdown(wait=True, cancel_futures=True)
+    if progress is not None:
+        progress(done_bytes, src.size)
     table.rows = rows_total
     for c, parts in out.items():
         if c in text_cols:
@@ -451,7 +485,14 @@ def _parse_block(data: bytes, first_line: int, ncol: int, header: List[str], nam
     lengths = (e - s).ravel()
     starts = s.ravel() + PAD
     del s, e
-    vals, slow = parse_numbers(buf, starts, lengths)
+    vals = np.empty(len(starts))
+    slows = []
+    for b0 in range(0, len(starts), PARSE_BATCH):  # batches whose temporaries stay in the CPU's cache
+        v, sl = parse_numbers(buf, starts[b0:b0 + PARSE_BATCH], lengths[b0:b0 + PARSE_BATCH])
+        vals[b0:b0 + PARSE_BATCH] = v
+        if len(sl):
+            slows.append(sl + b0)
+    slow = np.concatenate(slows) if slows else slows
     del buf
     if len(slow):
         bad: List[int] = []
