@@ -91,7 +91,7 @@ static void expect_reject(orient_cmd_state *st, const char *what, uint8_t cmd, c
     result r = run(st, &m, NULL);
     CHECK_MSG(r.now && r.r.status == want_status, "%s: status %u want %u", what, r.r.status, want_status);
     CHECK_MSG(r.r.cmd == cmd && r.r.cmd_seq == 77 && r.r.ndata == 0, "%s: reply header", what);
-    CHECK_MSG(r.act == 0, "%s: actions 0x%x on a rejected command", what, r.act);
+    CHECK_MSG(r.act == 0, "%s: actions 0x%x on a rejected command", what, (unsigned)r.act);
     CHECK_MSG(cfg_equal(&before, &st->cfg), "%s: a rejected command changed the configuration", what);
     CHECK_MSG(st->rejected == rej + (want_status == ORIENT_REPLY_BAD_ARGUMENT ||
                                  want_status == ORIENT_REPLY_UNKNOWN_COMMAND),
@@ -547,7 +547,7 @@ static void test_random_bytes(void)
               d.stats.ok + d.stats.bad_cobs + d.stats.bad_crc + d.stats.bad_version + d.stats.unknown_type +
                   d.stats.bad_length + d.stats.oversize,
           "every frame accounted");
-    CHECK_MSG(st.crc_errors > 1000, "random bytes gave %u CRC/COBS errors", st.crc_errors);
+    CHECK_MSG(st.crc_errors > 1000, "random bytes gave %u CRC/COBS errors", (unsigned)st.crc_errors);
     CHECK_MSG(handled == 0 && !st.cfg.streaming && st.cfg.mode == 1, "random bytes were taken for a command");
 }
 
