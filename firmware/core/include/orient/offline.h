@@ -1,0 +1,73 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * orient/offline.h - the offline (non-causal) estimate of a whole recording: every row may use the samples after
+ * it as well as before (issue 13). For logs and traces, never for a live stream.
+ *
+ * Method, with the public estimator API only (orient/ahrs.h, run through orient/batch.h's per-sample rule), the
+ * estimator itself running in 6D:
+ *  1. bias in hindsight: a forward pass learns the gyro bias over the whole recording; the estimator then forgets
+ *     its orientation (orient_ahrs_reset, which keeps the bias) and runs the recording again from the start (its
+ *     clock continued, so it sees one increasing stream), so the second forward pass starts with the bias the
+ *     whole file gave;
+ *  2. the same backward, on its own estimator: time reversed, gyro negated (the rate of sample k+1 carries
+ *     sample k+1's orientation back to sample k's), again twice;
+ *  3. the two 6D headings have no common reference: the backward one is turned about the vertical by the circular
+ *     mean of their difference (weighted by the heading variances);
+ *  4. the join: per row, the difference q_b (x) q_f^-1 (world frame) is split into its twist about the vertical
+ *     (heading) and the remaining swing (inclination), and each is applied to the forward estimate in the
+ *     proportion the two estimates' variances give (w = var_f / (var_f + var_b): the more certain one dominates),
+ *     with orient_quat_pow (interp.h). The reported standard deviations are the combined ones,
+ *     sqrt(var_f var_b / (var_f + var_b)), clamped to pi; the bias is joined with the inclination weight. A row
+ *     where only one pass is initialized takes that pass. This is the 6D result.
+ *  5. 9D: the heading from every clean magnetometer sample. The forward pass's heading on the joined inclination
+ *     drifts by u . (b - b_hat) (u: the body's up, b_hat: that pass's bias estimate, b: the true bias), so its
+ *     correction is d(t) = d0 - U(t) . b + V(t) with U the integral of u and V that of u . b_hat. Field samples
+ *     within 6 % of the recording's reference norm and 4 deg of its reference dip (each the centre of the densest
+ *     half of the recording's values, so a field disturbed half the time does not move it) each imply d at their
+ *     time; (d0, b) are fitted by iteratively reweighted least squares (Tukey weights: a heading pull inconsistent
+ *     with the gyro is left out), and the fit's residuals are smoothed zero-phase (5 s) for what a constant bias
+ *     does not explain. Through a disturbance the heading follows the gyro with the fitted bias. The heading std
+ *     is the residuals' robust scale over the clean samples near the row, plus the fit's own uncertainty.
+ * Flags: the forward pass's ORIENT_AHRS_GAP and ORIENT_AHRS_BAD_INPUT (they describe the input row), OR-ed with
+ * the state flags (initialized, rest, rejections) of both passes; in 9D MAG_USED on every row once the heading
+ * comes from the field, MAG_REJECTED on the field samples the heading fit left out.
+ *
+ * Memory: no heap; the caller gives the outputs (9 doubles and one uint32_t per sample) and, in 9D, a work area of
+ * 13 doubles per sample (orient_offline_work_size); about 3 * sizeof(orient_batch) of stack. A whole file at
+ * once: 76 B per sample in 6D, 180 B in 9D (a 200 Hz hour: 130 MB).
+ * Cost: 5 estimator passes (6D), plus the heading fit's 6 passes over the field samples in 9D.
+ * Deterministic: the same input gives the same output, bit for bit.
+ */
+#ifndef ORIENT_OFFLINE_H
+#define ORIENT_OFFLINE_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "orient/ahrs.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/*
+ * n samples, in the arrays of orient_batch_run (orient/batch.h): t[n] (s, increasing), gyr[3n], acc[3n], mag[3n]
+ * (row-major; acc and mag may be NULL; a row holding a NaN is "not measured at this sample"; a gyro row with a NaN
+ * is a sample that is not integrated, reported as BAD_INPUT). settings NULL: orient_ahrs_default_settings. mode:
+ * ORIENT_MODE_6D or ORIENT_MODE_9D.
+ * Outputs, all required: quat[4n] (w, x, y, z, body->world ENU), bias[3n] (rad/s), std[2n] (inclination, heading,
+ * rad), flags[n]. work: orient_offline_work_size(n, mode) bytes, aligned for double (9D: 13 doubles per sample;
+ * 6D: none, work may be NULL).
+ * Returns ORIENT_OK, or ORIENT_EINVAL (outputs untouched) for a NULL required array, n == 0, a work area too small,
+ * or the gyro mode (which has no reference to smooth towards).
+ */
+size_t orient_offline_work_size(size_t n, orient_mode mode);
+int orient_offline_run(const orient_ahrs_settings *settings, orient_mode mode, size_t n, const double *t,
+                       const double *gyr, const double *acc, const double *mag, double *quat, double *bias,
+                       double *std, uint32_t *flags, void *work, size_t work_size);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* ORIENT_OFFLINE_H */

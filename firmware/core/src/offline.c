@@ -1,0 +1,556 @@
+/* SPDX-License-Identifier: MIT */
+/* offline.c - the offline (forward-backward) estimate of a whole recording (see orient/offline.h). */
+#include "orient/offline.h"
+
+#include <math.h>
+
+#include "orient/batch.h"
+#include "orient/error.h"
+#include "orient/interp.h"
+#include "orient/quat.h"
+
+#define PI_D 3.14159265358979323846
+#define OFFLINE_WORK_PER_SAMPLE 13 /* doubles: forward quaternion 4, U 3, V 1, scratch 5 */
+
+/* The state flags that describe the estimate (joined over both passes), as opposed to the input row. */
+#define STATE_FLAGS                                                                                                 \
+    (ORIENT_AHRS_INITIALIZED | ORIENT_AHRS_REST | ORIENT_AHRS_ACC_REJECTED | ORIENT_AHRS_MAG_REJECTED |           \
+     ORIENT_AHRS_MAG_USED)
+
+/* Row i of an (n, 3) array as a vector; NULL when the array is absent or the row holds a NaN (not measured).
+ * sign -1 negates it (the backward pass's gyro). */
+static const orient_vec3 *row3(const double *a, size_t i, double sign, orient_vec3 *out)
+{
+    if (!a) return NULL;
+    const double *p = a + 3 * i;
+    if (isnan(p[0]) || isnan(p[1]) || isnan(p[2])) return NULL;
+    out->x = (orient_real)(sign * p[0]);
+    out->y = (orient_real)(sign * p[1]);
+    out->z = (orient_real)(sign * p[2]);
+    return out;
+}
+
+/* Sample k of the recording in pass order: forward (dir = +1) at t[k] + shift with its own rate; backward (dir = -1)
+ * at t[n-1] - t[k] + shift with the negated rate of sample k+1 (which carries k+1's orientation back to k's; the
+ * first backward sample, k = n-1, has no later rate and takes its own: it is not integrated anyway). */
+static orient_batch_row step(orient_batch *b, int dir, size_t n, size_t k, double shift, const double *t,
+                             const double *gyr, const double *acc, const double *mag)
+{
+    orient_vec3 g, a, m;
+    const orient_vec3 *pg, *pa = row3(acc, k, 1.0, &a), *pm = row3(mag, k, 1.0, &m);
+    double tk;
+    if (dir > 0) {
+        pg = row3(gyr, k, 1.0, &g);
+        tk = t[k] + shift;
+    } else {
+        pg = row3(gyr, k + 1 < n ? k + 1 : k, -1.0, &g);
+        tk = (t[n - 1] - t[k]) + shift;
+    }
+    return orient_batch_step(b, tk, pg, pa, pm, NULL);
+}
+
+/* Twist of a world-frame rotation d about the vertical (heading part), and the swing with d = twist (x) swing. */
+static void twist_swing(orient_quat d, orient_quat *twist, orient_quat *swing)
+{
+    double w = (double)d.w, z = (double)d.z, nn = sqrt(w * w + z * z);
+    if (!(nn > 1e-12)) {
+        *twist = orient_quat_identity(); /* a half-turn about a horizontal axis: no defined heading part */
+    } else {
+        *twist = orient_quat_make((orient_real)(w / nn), 0, 0, (orient_real)(z / nn));
+    }
+    *swing = orient_quat_mul(orient_quat_conj(*twist), d);
+}
+
+/* Twist angle (rad, in (-pi, pi]) of a world-frame rotation d about the vertical. */
+static double twist_angle(orient_quat d)
+{
+    double w = (double)d.w, z = (double)d.z;
+    if (w < 0) {
+        w = -w;
+        z = -z;
+    }
+    return 2.0 * atan2(z, w);
+}
+
+static double var_of(double sd)
+{
+    if (!(sd >= 0)) return PI_D * PI_D; /* NaN: as uncertain as can be */
+    return sd > PI_D ? PI_D * PI_D : sd * sd;
+}
+
+/* ---- the 9D heading in hindsight (double precision throughout) ---- */
+
+typedef struct {
+    double w, x, y, z;
+} dq;
+
+static dq dq_load(const double *p)
+{
+    dq q = {p[0], p[1], p[2], p[3]};
+    return q;
+}
+
+static dq dq_mul(dq a, dq b)
+{
+    dq r = {a.w * b.w - a.x * b.x - a.y * b.y - a.z * b.z, a.w * b.x + a.x * b.w + a.y * b.z - a.z * b.y,
+            a.w * b.y - a.x * b.z + a.y * b.w + a.z * b.x, a.w * b.z + a.x * b.y - a.y * b.x + a.z * b.w};
+    return r;
+}
+
+static dq dq_conj(dq a)
+{
+    dq r = {a.w, -a.x, -a.y, -a.z};
+    return r;
+}
+
+/* q (x) (0, v) (x) q* for unit q */
+static void dq_rotate(dq q, const double v[3], double out[3])
+{
+    double tx = 2.0 * (q.y * v[2] - q.z * v[1]), ty = 2.0 * (q.z * v[0] - q.x * v[2]),
+           tz = 2.0 * (q.x * v[1] - q.y * v[0]);
+    out[0] = v[0] + q.w * tx + (q.y * tz - q.z * ty);
+    out[1] = v[1] + q.w * ty + (q.z * tx - q.x * tz);
+    out[2] = v[2] + q.w * tz + (q.x * ty - q.y * tx);
+}
+
+/* Rotation about the world vertical by angle a (rad), applied on the world side. */
+static dq dq_rz(double a)
+{
+    dq r = {cos(a / 2), 0.0, 0.0, sin(a / 2)};
+    return r;
+}
+
+/* The carrier: the forward pass's heading on the joined inclination, q_c = twist_z(q_f (x) q_j^-1) (x) q_j. */
+static dq carrier(const double *qf, const double *qj)
+{
+    dq f = dq_load(qf), j = dq_load(qj), d = dq_mul(f, dq_conj(j));
+    double nn = sqrt(d.w * d.w + d.z * d.z);
+    dq tw = {1.0, 0.0, 0.0, 0.0};
+    if (nn > 1e-12) {
+        tw.w = d.w / nn;
+        tw.z = d.z / nn;
+    }
+    return dq_mul(tw, j);
+}
+
+static double wrap_pi(double a)
+{
+    while (a > PI_D) a -= 2.0 * PI_D;
+    while (a <= -PI_D) a += 2.0 * PI_D;
+    return a;
+}
+
+/* k-th smallest of a[0..m) (partially reorders a); Hoare's selection, O(m) on average, deterministic pivots. */
+static double select_kth(double *a, size_t m, size_t k)
+{
+    size_t lo = 0, hi = m - 1;
+    while (lo < hi) {
+        double piv = a[lo + (hi - lo) / 2];
+        size_t i = lo, j = hi;
+        while (i <= j) {
+            while (a[i] < piv) i++;
+            while (a[j] > piv) j--;
+            if (i <= j) {
+                double tmp = a[i];
+                a[i] = a[j];
+                a[j] = tmp;
+                i++;
+                if (j == 0) break;
+                j--;
+            }
+        }
+        if (k <= j) hi = j;
+        else if (k >= i) lo = i;
+        else break;
+    }
+    return a[k];
+}
+
+static double median(double *a, size_t m)
+{
+    return m ? select_kth(a, m, m / 2) : 0.0;
+}
+
+static void sift_down(double *a, size_t i, size_t m)
+{
+    for (;;) {
+        size_t c = 2 * i + 1;
+        if (c >= m) return;
+        if (c + 1 < m && a[c + 1] > a[c]) c++;
+        if (!(a[c] > a[i])) return;
+        double tmp = a[i];
+        a[i] = a[c];
+        a[c] = tmp;
+        i = c;
+    }
+}
+
+/* The centre of the densest half of a[0..m) (the midpoint of the shortest interval holding half the values,
+ * Rousseeuw's LMS location): a reference that holds while up to half the recording is disturbed, where a median
+ * drifts towards the disturbed values. Sorts a (heapsort: in place, O(m log m)). */
+static double shorth(double *a, size_t m)
+{
+    size_t i;
+    if (m == 0) return 0.0;
+    for (i = m / 2; i-- > 0;) sift_down(a, i, m);
+    for (i = m; i-- > 1;) {
+        double tmp = a[0];
+        a[0] = a[i];
+        a[i] = tmp;
+        sift_down(a, 0, i);
+    }
+    size_t h = m / 2 + 1, best = 0;
+    if (h > m) h = m;
+    for (i = 0; i + h <= m; i++)
+        if (a[i + h - 1] - a[i] < a[best + h - 1] - a[best]) best = i;
+    return 0.5 * (a[best] + a[best + h - 1]);
+}
+
+/* Solve the 4x4 system A x = b (A symmetric positive definite after the prior); Gaussian elimination with partial
+ * pivoting. Returns 0, or -1 when singular (x untouched). */
+static int solve4(double A[4][4], double b[4], double x[4])
+{
+    int r, c, k;
+    for (c = 0; c < 4; c++) {
+        int p = c;
+        for (r = c + 1; r < 4; r++)
+            if (fabs(A[r][c]) > fabs(A[p][c])) p = r;
+        if (!(fabs(A[p][c]) > 1e-300)) return -1;
+        if (p != c) {
+            for (k = 0; k < 4; k++) {
+                double tmp = A[c][k];
+                A[c][k] = A[p][k];
+                A[p][k] = tmp;
+            }
+            double tb = b[c];
+            b[c] = b[p];
+            b[p] = tb;
+        }
+        for (r = c + 1; r < 4; r++) {
+            double f = A[r][c] / A[c][c];
+            for (k = c; k < 4; k++) A[r][k] -= f * A[c][k];
+            b[r] -= f * b[c];
+        }
+    }
+    for (r = 3; r >= 0; r--) {
+        double s = b[r];
+        for (k = r + 1; k < 4; k++) s -= A[r][k] * x[k];
+        x[r] = s / A[r][r];
+    }
+    return 0;
+}
+
+/* Settings of the hindsight heading (fixed: properties of the method, not of a data set). */
+#define HF_NORM_GATE 0.06       /* a field sample counts as clean within 6 % of the recording's reference norm */
+#define HF_DIP_GATE (4.0 * PI_D / 180.0) /* ... and 4 deg of its reference dip */
+#define HF_MIN_CLEAN 20         /* fewer clean samples than this: the gates are widened (x2, up to 3 times) */
+#define HF_BIAS_PRIOR 0.1       /* rad/s: prior std of the residual gyro bias the heading fit solves for */
+#define HF_TAU 5.0              /* s: time constant of the zero-phase smoothing of the fit's residuals */
+#define HF_ITER 5               /* iteratively reweighted least-squares rounds */
+#define HF_TUKEY 4.685          /* Tukey biweight cut-off, in robust standard deviations */
+#define HF_MIN_SCALE (0.5 * PI_D / 180.0)
+
+static void heading_segment(size_t n, const double *t, const double *mag, double *quat, double *stdv,
+                            uint32_t *flags, const double *wq, const double *wU, const double *wV, double *ws,
+                            double ref_norm, double ref_dip);
+
+/* Heading from every clean magnetometer sample, in hindsight, on top of the joined 6D estimate in quat[] (and its
+ * forward pass in wq[]). The carrier (the forward heading on the joined inclination) drifts in heading by
+ * u . (b - b_hat) (u: the body's up, b_hat: the forward pass's bias estimate, b: the true bias), so the heading
+ * correction is d(t) = d0 - U(t) . b + V(t), U = integral of u, V = integral of u . b_hat. A robust weighted
+ * least-squares fit of (d0, b) to the heading each clean field sample implies, with a zero-phase smoothing of its
+ * residuals (what the constant-bias model misses), gives the correction at every row. */
+static void heading_in_hindsight(size_t n, const double *t, const double *mag, double *quat, double *stdv,
+                                 uint32_t *flags, const double *wq, const double *wU, const double *wV, double *ws)
+{
+    size_t k, m = 0;
+    if (!mag) return;
+    /* reference norm and dip: the densest half of the recording's values */
+    for (k = 0; k < n; k++) {
+        const double *p = mag + 3 * k;
+        if (isnan(p[0]) || isnan(p[1]) || isnan(p[2])) continue;
+        ws[m++] = sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
+    }
+    if (m < 3) return;
+    double ref_norm = shorth(ws, m);
+    if (!(ref_norm > 0)) return;
+    m = 0;
+    for (k = 0; k < n; k++) {
+        const double *p = mag + 3 * k;
+        if (isnan(p[0]) || isnan(p[1]) || isnan(p[2])) continue;
+        double mw[3], nm = sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
+        if (!(nm > 0)) continue;
+        dq_rotate(dq_load(quat + 4 * k), p, mw);
+        ws[m++] = asin(fmax(-1.0, fmin(1.0, -mw[2] / nm)));
+    }
+    double ref_dip = shorth(ws, m);
+    /* one fit per stretch between gaps: the rotation lost in a gap turns the carrier's heading by an unknown angle */
+    size_t s0 = 0;
+    for (k = 1; k <= n; k++) {
+        if (k < n && !(flags[k] & ORIENT_AHRS_GAP)) continue;
+        heading_segment(k - s0, t + s0, mag + 3 * s0, quat + 4 * s0, stdv + 2 * s0, flags + s0, wq + 4 * s0,
+                        wU + 3 * s0, wV + s0, ws, ref_norm, ref_dip);
+        s0 = k;
+    }
+}
+
+static void heading_segment(size_t n, const double *t, const double *mag, double *quat, double *stdv,
+                            uint32_t *flags, const double *wq, const double *wU, const double *wV, double *ws,
+                            double ref_norm, double ref_dip)
+{
+    size_t k;
+    /* clean samples: within the gates (widened while too few pass); ws[k] = 1 for a clean row, 0 else */
+    double gn = HF_NORM_GATE, gd = HF_DIP_GATE;
+    size_t clean = 0;
+    for (int widen = 0; widen < 4; widen++, gn *= 2, gd *= 2) {
+        clean = 0;
+        for (k = 0; k < n; k++) {
+            const double *p = mag + 3 * k;
+            ws[k] = 0.0;
+            if (isnan(p[0]) || isnan(p[1]) || isnan(p[2])) continue;
+            double mw[3], nm = sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
+            if (!(nm > 0) || fabs(nm / ref_norm - 1.0) > gn) continue;
+            dq_rotate(dq_load(quat + 4 * k), p, mw);
+            if (fabs(asin(fmax(-1.0, fmin(1.0, -mw[2] / nm))) - ref_dip) > gd) continue;
+            if (mw[0] * mw[0] + mw[1] * mw[1] < 1e-6 * nm * nm) continue; /* vertical field: no heading */
+            ws[k] = 1.0;
+            clean++;
+        }
+        if (clean >= HF_MIN_CLEAN) break;
+    }
+    if (clean < 3) return; /* no usable field: the 6D estimate stands (flags say the magnetometer was not used) */
+
+    /* heading corrections the clean samples imply, unwrapped along time: ws[n + k] */
+    double *y = ws + n, *wt = ws + 2 * n, prev = 0.0;
+    int have_prev = 0;
+    for (k = 0; k < n; k++) {
+        y[k] = 0.0;
+        wt[k] = ws[k];
+        if (!(ws[k] > 0.0)) continue;
+        double mw[3];
+        dq c = carrier(wq + 4 * k, quat + 4 * k);
+        dq_rotate(c, mag + 3 * k, mw);
+        double d = atan2(mw[0], mw[1]);
+        if (have_prev) d = prev + wrap_pi(d - prev);
+        y[k] = d;
+        prev = d;
+        have_prev = 1;
+    }
+
+    /* robust fit of (d0, b) */
+    double par[4] = {0, 0, 0, 0}, scale = 10.0 * PI_D / 180.0;
+    for (int it = 0; it < HF_ITER; it++) {
+        double A[4][4] = {{0}}, bv[4] = {0}, sw = 0.0;
+        if (it > 0) { /* unwrap each implied heading next to the model instead of its predecessor */
+            for (k = 0; k < n; k++) {
+                if (!(ws[k] > 0.0)) continue;
+                double pred = par[0] - par[1] * wU[3 * k] - par[2] * wU[3 * k + 1] - par[3] * wU[3 * k + 2] + wV[k];
+                y[k] = pred + wrap_pi(y[k] - pred);
+            }
+        }
+        for (k = 0; k < n; k++) {
+            if (!(wt[k] > 0.0)) continue;
+            double phi[4] = {1.0, -wU[3 * k], -wU[3 * k + 1], -wU[3 * k + 2]};
+            double obs = y[k] - wV[k];
+            for (int i = 0; i < 4; i++) {
+                for (int j = 0; j < 4; j++) A[i][j] += wt[k] * phi[i] * phi[j];
+                bv[i] += wt[k] * phi[i] * obs;
+            }
+            sw += wt[k];
+        }
+        double lam = scale * scale / (HF_BIAS_PRIOR * HF_BIAS_PRIOR);
+        for (int i = 1; i < 4; i++) A[i][i] += lam;
+        A[0][0] += 1e-12 * (sw + 1.0);
+        if (solve4(A, bv, par) != 0) break;
+        /* residuals' robust scale (MAD over the clean samples), then Tukey weights */
+        size_t mm = 0;
+        double *absr = ws + 3 * n; /* scratch beyond the three arrays above: the caller gives 4 n */
+        for (k = 0; k < n; k++) {
+            if (!(ws[k] > 0.0)) continue;
+            double r = y[k] - (par[0] - par[1] * wU[3 * k] - par[2] * wU[3 * k + 1] - par[3] * wU[3 * k + 2] + wV[k]);
+            absr[mm++] = fabs(r);
+        }
+        scale = fmax(1.4826 * median(absr, mm), HF_MIN_SCALE);
+        for (k = 0; k < n; k++) {
+            if (!(ws[k] > 0.0)) continue;
+            double r = y[k] - (par[0] - par[1] * wU[3 * k] - par[2] * wU[3 * k + 1] - par[3] * wU[3 * k + 2] + wV[k]);
+            double u = r / (HF_TUKEY * scale);
+            wt[k] = fabs(u) < 1.0 ? (1.0 - u * u) * (1.0 - u * u) : 0.0;
+        }
+    }
+
+    /* zero-phase smoothing of the weighted residuals: forward sums in ws[3n..] (S_wr, S_w) then backward */
+    double *fs = ws + 3 * n; /* 2 per row: the caller gives 5 n in all */
+    double s_r = 0.0, s_w = 0.0;
+    for (k = 0; k < n; k++) {
+        double a = k ? exp(-fmax(t[k] - t[k - 1], 0.0) / HF_TAU) : 0.0;
+        if (!(a >= 0)) a = 0.0;
+        s_r *= a;
+        s_w *= a;
+        if (wt[k] > 0) {
+            double r = y[k] - (par[0] - par[1] * wU[3 * k] - par[2] * wU[3 * k + 1] - par[3] * wU[3 * k + 2] + wV[k]);
+            s_r += wt[k] * r;
+            s_w += wt[k];
+        }
+        fs[2 * k] = s_r;
+        fs[2 * k + 1] = s_w;
+    }
+    double b_r = 0.0, b_w = 0.0, sw_all = 0.0;
+    for (k = 0; k < n; k++) sw_all += wt[k];
+    double var_fit = scale * scale / fmax(sw_all, 1.0);
+    for (k = n; k-- > 0;) {
+        double a = k + 1 < n ? exp(-fmax(t[k + 1] - t[k], 0.0) / HF_TAU) : 0.0;
+        if (!(a >= 0)) a = 0.0;
+        b_r *= a;
+        b_w *= a;
+        double own_r = 0.0, own_w = 0.0;
+        if (wt[k] > 0) {
+            own_r = wt[k] * (y[k] - (par[0] - par[1] * wU[3 * k] - par[2] * wU[3 * k + 1] - par[3] * wU[3 * k + 2] +
+                                     wV[k]));
+            own_w = wt[k];
+        }
+        b_r += own_r;
+        b_w += own_w;
+        double W = fs[2 * k + 1] + b_w - own_w, S = fs[2 * k] + b_r - own_r;
+        double corr = W > 1e-9 ? S / (W + 1.0) : 0.0; /* shrunk towards the model where the field is sparse */
+        double d = par[0] - par[1] * wU[3 * k] - par[2] * wU[3 * k + 1] - par[3] * wU[3 * k + 2] + wV[k] + corr;
+        dq q = dq_mul(dq_rz(d), carrier(wq + 4 * k, quat + 4 * k));
+        double nq = sqrt(q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z);
+        quat[4 * k + 0] = q.w / nq;
+        quat[4 * k + 1] = q.x / nq;
+        quat[4 * k + 2] = q.y / nq;
+        quat[4 * k + 3] = q.z / nq;
+        double sd = sqrt(scale * scale / (W + 1.0) + var_fit);
+        stdv[2 * k + 1] = sd > PI_D ? PI_D : sd;
+        flags[k] |= ORIENT_AHRS_MAG_USED;
+        if (!(wt[k] > 0.0) && !isnan(mag[3 * k])) flags[k] |= ORIENT_AHRS_MAG_REJECTED;
+    }
+}
+
+size_t orient_offline_work_size(size_t n, orient_mode mode)
+{
+    return mode == ORIENT_MODE_9D ? n * OFFLINE_WORK_PER_SAMPLE * sizeof(double) : 0;
+}
+
+int orient_offline_run(const orient_ahrs_settings *settings, orient_mode mode, size_t n, const double *t,
+                       const double *gyr, const double *acc, const double *mag, double *quat, double *bias,
+                       double *std, uint32_t *flags, void *work, size_t work_size)
+{
+    if (n == 0 || !t || !gyr || !quat || !bias || !std || !flags) return ORIENT_EINVAL;
+    if (mode != ORIENT_MODE_6D && mode != ORIENT_MODE_9D) return ORIENT_EINVAL;
+    if (work_size < orient_offline_work_size(n, mode) || (work_size && !work)) return ORIENT_EINVAL;
+    const int nine = mode == ORIENT_MODE_9D;
+    double *wq = nine ? (double *)work : NULL, *wU = nine ? wq + 4 * n : NULL, *wV = nine ? wq + 7 * n : NULL;
+    double *ws = nine ? wq + 8 * n : NULL;
+    /* The estimator passes run in 6D; in 9D the heading comes from the field in hindsight afterwards. */
+    const orient_mode pass_mode = ORIENT_MODE_6D;
+    /* The second pass of each direction continues the first one's clock one step after its end, so the estimator
+     * sees one increasing stream; orient_ahrs_reset between them forgets the orientation and keeps the bias. */
+    double span = t[n - 1] - t[0];
+    double shift = span + (n > 1 ? t[1] - t[0] : 1.0);
+    if (!isfinite(shift) || !(shift > 0)) shift = 1.0; /* bad times: the estimator flags those rows anyway */
+
+    orient_batch fwd, bwd, bwd_start;
+    size_t k;
+
+    /* 1. forward: learn the bias over the whole recording, then the forward estimate with it */
+    orient_batch_init(&fwd, settings, pass_mode);
+    for (k = 0; k < n; k++) (void)step(&fwd, +1, n, k, 0.0, t, gyr, acc, mag);
+    orient_ahrs_reset(&fwd.ahrs);
+    double U[3] = {0, 0, 0}, V = 0.0;
+    for (k = 0; k < n; k++) {
+        orient_batch_row r = step(&fwd, +1, n, k, shift, t, gyr, acc, mag);
+        quat[4 * k + 0] = (double)r.q.w;
+        quat[4 * k + 1] = (double)r.q.x;
+        quat[4 * k + 2] = (double)r.q.y;
+        quat[4 * k + 3] = (double)r.q.z;
+        bias[3 * k + 0] = (double)r.bias.x;
+        bias[3 * k + 1] = (double)r.bias.y;
+        bias[3 * k + 2] = (double)r.bias.z;
+        std[2 * k + 0] = (double)r.incl_std;
+        std[2 * k + 1] = (double)r.heading_std;
+        flags[k] = r.flags;
+        if (nine) {
+            /* the heading drift's regressors: U = integral of the body's up, V = integral of up . bias estimate */
+            double dt = (k > 0 && !(r.flags & (ORIENT_AHRS_GAP | ORIENT_AHRS_BAD_INPUT))) ? t[k] - t[k - 1] : 0.0;
+            if (!(dt > 0) || !isfinite(dt)) dt = 0.0;
+            dq qf = dq_load(quat + 4 * k), qc = dq_conj(qf);
+            double u[3];
+            static const double ez[3] = {0.0, 0.0, 1.0};
+            dq_rotate(qc, ez, u);
+            for (size_t j = 0; j < 3; j++) U[j] += u[j] * dt;
+            V += (u[0] * bias[3 * k] + u[1] * bias[3 * k + 1] + u[2] * bias[3 * k + 2]) * dt;
+            for (size_t j = 0; j < 4; j++) wq[4 * k + j] = quat[4 * k + j];
+            for (size_t j = 0; j < 3; j++) wU[3 * k + j] = U[j];
+            wV[k] = V;
+        }
+    }
+    /* 2. backward: the same, time reversed (k = n-1 .. 0) */
+    orient_batch_init(&bwd, settings, pass_mode);
+    for (k = n; k-- > 0;) (void)step(&bwd, -1, n, k, 0.0, t, gyr, acc, mag);
+    orient_ahrs_reset(&bwd.ahrs);
+    bwd_start = bwd;
+
+    /* 3. the backward heading's offset from the forward one (6D passes have no common heading reference): the
+     * circular mean of their difference over the rows both are initialized, weighted by the heading variances */
+    orient_quat align = orient_quat_identity();
+    {
+        double sc = 0.0, ss = 0.0;
+        for (k = n; k-- > 0;) {
+            orient_batch_row r = step(&bwd, -1, n, k, shift, t, gyr, acc, mag);
+            if (!(r.flags & ORIENT_AHRS_INITIALIZED) || !(flags[k] & ORIENT_AHRS_INITIALIZED)) continue;
+            orient_quat qf = orient_quat_make((orient_real)quat[4 * k], (orient_real)quat[4 * k + 1],
+                                              (orient_real)quat[4 * k + 2], (orient_real)quat[4 * k + 3]);
+            double a = twist_angle(orient_quat_mul(qf, orient_quat_conj(r.q)));
+            double wgt = 1.0 / (var_of(std[2 * k + 1]) + var_of((double)r.heading_std));
+            sc += wgt * cos(a);
+            ss += wgt * sin(a);
+        }
+        if (sc * sc + ss * ss > 0) {
+            double a = atan2(ss, sc);
+            align = orient_quat_make((orient_real)cos(a / 2), 0, 0, (orient_real)sin(a / 2));
+        }
+        bwd = bwd_start;
+    }
+
+    /* 4. the join, row by row as the backward estimate arrives */
+    for (k = n; k-- > 0;) {
+        orient_batch_row r = step(&bwd, -1, n, k, shift, t, gyr, acc, mag);
+        uint32_t ff = flags[k];
+        int f_ok = (ff & ORIENT_AHRS_INITIALIZED) != 0, b_ok = (r.flags & ORIENT_AHRS_INITIALIZED) != 0;
+        flags[k] = ff | (r.flags & STATE_FLAGS);
+        if (!b_ok) continue; /* the forward row stands */
+        orient_quat qb = orient_quat_normalize(orient_quat_mul(align, r.q));
+        double vib = var_of((double)r.incl_std), vhb = var_of((double)r.heading_std);
+        double bb[3] = {-(double)r.bias.x, -(double)r.bias.y, -(double)r.bias.z}; /* reversed time: -bias */
+        if (!f_ok) {
+            quat[4 * k + 0] = (double)qb.w;
+            quat[4 * k + 1] = (double)qb.x;
+            quat[4 * k + 2] = (double)qb.y;
+            quat[4 * k + 3] = (double)qb.z;
+            for (size_t j = 0; j < 3; j++) bias[3 * k + j] = bb[j];
+            std[2 * k + 0] = sqrt(vib);
+            std[2 * k + 1] = sqrt(vhb);
+            continue;
+        }
+        orient_quat qf = orient_quat_make((orient_real)quat[4 * k], (orient_real)quat[4 * k + 1],
+                                          (orient_real)quat[4 * k + 2], (orient_real)quat[4 * k + 3]);
+        double vif = var_of(std[2 * k + 0]), vhf = var_of(std[2 * k + 1]);
+        double wi = vif / (vif + vib), wh = vhf / (vhf + vhb); /* share of the backward estimate */
+        orient_quat tw, sw;
+        twist_swing(orient_quat_mul(qb, orient_quat_conj(qf)), &tw, &sw);
+        orient_quat q = orient_quat_mul(orient_quat_pow(tw, (orient_real)wh),
+                                        orient_quat_mul(orient_quat_pow(sw, (orient_real)wi), qf));
+        q = orient_quat_normalize(q);
+        if (orient_quat_dot(q, qf) < 0) q = orient_quat_make(-q.w, -q.x, -q.y, -q.z); /* the forward's sign */
+        quat[4 * k + 0] = (double)q.w;
+        quat[4 * k + 1] = (double)q.x;
+        quat[4 * k + 2] = (double)q.y;
+        quat[4 * k + 3] = (double)q.z;
+        for (size_t j = 0; j < 3; j++) bias[3 * k + j] = (1.0 - wi) * bias[3 * k + j] + wi * bb[j];
+        std[2 * k + 0] = sqrt(vif * vib / (vif + vib));
+        std[2 * k + 1] = sqrt(vhf * vhb / (vhf + vhb));
+    }
+    if (nine) heading_in_hindsight(n, t, mag, quat, std, flags, wq, wU, wV, ws);
+    return ORIENT_OK;
+}
