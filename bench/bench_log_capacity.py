@@ -85,6 +85,18 @@ os.close(m)
     return p
 
 
+def startup_cpu(tmp: Path) -> float:
+    """CPU seconds of `orient log` on a one-frame capture: the fixed cost of start-up, imports and exit."""
+    from orient import protocol as P
+
+    cap = tmp / "one.bin"
+    cap.write_bytes(P.Encoder(0).orientation(1000, (1.0, 0.0, 0.0, 0.0)))
+    p = subprocess.Popen([sys.executable, "-m", "orient.cli", "log", "-i", str(cap), "-o", str(tmp / "one.csv"),
+                          "-q"], stderr=subprocess.DEVNULL)
+    _, _, ru = os.wait4(p.pid, 0)
+    return ru.ru_utime + ru.ru_stime
+
+
 def wait_path(path: Path, timeout: float, proc=None) -> None:
     end = time.monotonic() + timeout
     while not os.path.lexists(path):
@@ -185,6 +197,9 @@ def main() -> int:
               f"sequence gaps (dropped frames) {seq_dropped}")
         print(f"  CPU of orient log: {cpu:.2f} s user+sys over {wall:.2f} s = {100 * cpu / wall:.1f} % of one core "
               f"(start-up, imports and exit included)")
+        base = startup_cpu(tmp)
+        print(f"  of which start-up and exit (orient log of a 1-frame file): {base:.2f} s; the rest over the "
+              f"{a.seconds:g} s of streaming: {100 * max(0.0, cpu - base) / a.seconds:.1f} % of one core")
         return 0 if missing == 0 and seq_dropped == 0 else 1
 
 

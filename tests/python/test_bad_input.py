@@ -305,10 +305,12 @@ def test_port_disappears_mid_stream_with_garbage_on_the_line(capture, tmp_path):
     part = Path(str(out) + ".part")
 
     def wait_logged(data):
-        """Until the log has every intact ORIENTATION frame of data on disk but the last (a row is written when
-        the next instant's frame arrives; the last one at the end): then the reader has taken all of it."""
+        """Until the log has every intact ORIENTATION frame of data on disk, perhaps but the last (an instant is
+        written once its partner frame or the next instant arrives, or the link has been quiet for 50 ms): then the
+        reader has taken all of it."""
         want = [m.seq for m in P.Decoder().feed(data) if isinstance(m, P.Orientation)]
-        wait_until(lambda: logged_seqs(part)[-1:] == want[-2:-1], 20, "orient log to read what was written")
+        wait_until(lambda: logged_seqs(part)[-1:] in (want[-2:-1], want[-1:]), 20,
+                   "orient log to read what was written")
 
     try:
         wait_until(part.exists, 20, "orient log to open the pty")

@@ -333,8 +333,10 @@ def test_send_commands_replies_and_timeout(capsys):
         assert "takes 1 number" in capsys.readouterr().err
         assert main(["send", "--port", pty.path, "frobnicate"]) == 2
         # The device thread reads on its own schedule: the unanswered ZERO_HEADING may still be on its way to it.
-        _wait_until(lambda: len(dev.seen) >= 4, "the fake device to read the commands", timeout=10)
-        assert [m.cmd for m in dev.seen] == [P.CMD_GET_VERSION, P.CMD_SET_RATE, P.CMD_SET_RATE, P.CMD_ZERO_HEADING]
+        # (`rate` asks GET_CONFIG for the sensor rate first; this fake does not know it and answers UNKNOWN_COMMAND.)
+        _wait_until(lambda: len(dev.seen) >= 6, "the fake device to read the commands", timeout=10)
+        assert [m.cmd for m in dev.seen] == [P.CMD_GET_VERSION, P.CMD_GET_CONFIG, P.CMD_SET_RATE, P.CMD_GET_CONFIG,
+                                             P.CMD_SET_RATE, P.CMD_ZERO_HEADING]
         assert dev.dec.counters.rejected == 0
     finally:
         dev.stop.set()

@@ -165,8 +165,12 @@ def test_orient_send_to_orientd(tmp_path, capsys):
         assert "mode: 1" in out  # --mode 6d
         assert main(["send", "--port", str(link), "rate", "50"]) == 0
         assert "hz: 50" in capsys.readouterr().out
-        assert main(["send", "--port", str(link), "rate", "-3"]) == 1
-        assert "BAD_ARGUMENT" in capsys.readouterr().out
+        # A rate the device would refuse is refused before it is sent (exit 2, issue 12); one above the sensor
+        # rate, after GET_CONFIG told the host what that is.
+        assert main(["send", "--port", str(link), "rate", "-3"]) == 2
+        assert "positive finite" in capsys.readouterr().err
+        assert main(["send", "--port", str(link), "rate", "1000"]) == 2
+        assert "above the device's sensor rate 200" in capsys.readouterr().err
     finally:
         proc.terminate()
         proc.wait(10)

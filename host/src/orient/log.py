@@ -67,6 +67,8 @@ COLUMNS = ("t", "host_time", "seq", "qw", "qx", "qy", "qz", "roll", "pitch", "ya
 FLUSH_PERIOD_S = 0.5
 DECODE_PERIOD_S = 0.05      # bytes are decoded in batches at least this often (and every DECODE_BYTES)
 DECODE_BYTES = 1 << 18
+READ_GATHER_BYTES = 2048    # after a read smaller than this the reader waits READ_GATHER_S before the next one
+READ_GATHER_S = 0.002
 LATE_US = 1_000_000         # a frame at most this far behind the newest (and within SEQ_WINDOW) is late, not a restart
 QUAT_NORM_TOL = 1e-3        # as the trace reader's: a quaternion further from unit is not one
 INVALID_QUAT = 1
@@ -250,38 +252,53 @@ class Logger:
         self.invalid_q = 0
         self.invalid_other = 0
         self.last_uptime: Optional[int] = None
+        self.restarts_at_status = 0
         self.end_announced = False
         self.rows = 0
         self.limit = limit  # --count: rows after the first `limit` are not the log's
 
     # -- input ---------------------------------------------------------------------------------------------
     def feed(self, res, host_time: float, host_mono: float) -> None:
-        """Take one BulkResult (orient.protocol.Decoder.feed_bulk) read at host_time / host_mono."""
-        for m in res.messages:
+        """Take one BulkResult (orient.protocol.Decoder.feed_bulk) read at host_time / host_mono. Rows and STATUS
+        frames are taken in stream order (a STATUS may say the device restarted from there on)."""
+        statuses = []
+        for m, ix in zip(res.messages, res.messages_index):
             if isinstance(m, Text):
                 print(f"device: {m.text}", file=self.err)
                 if L.announces_end(m.text):
                     self.end_announced = True
             elif isinstance(m, Status):
-                up = int(m.uptime_ms)
-                # Only where the device time did not fall back with it (that case is caught row by row).
-                if self.last_uptime is not None and up + 1000 < self.last_uptime and self.newest is not None \
-                        and m.t_us > self.newest:
-                    self.restart_pending = (f"STATUS uptime fell from {self.last_uptime / 1000:.3f} s to "
-                                            f"{up / 1000:.3f} s")
-                self.last_uptime = up
-                for sk in self.sinks:  # sinks that take STATUS frames too (orient.mqtt, orient.mcapio)
-                    if hasattr(sk, "status"):
-                        sk.status(host_time, m)
-        o = res.orientation
-        s = res.samples
+                statuses.append((int(ix), m))
+        o, oi, s, si = res.orientation, res.orientation_index, res.samples, res.samples_index
+        lo_o = lo_s = 0
+        for ix, m in statuses:
+            hi_o = int(np.searchsorted(oi, ix))
+            hi_s = int(np.searchsorted(si, ix))
+            self._take(o[lo_o:hi_o], oi[lo_o:hi_o], s[lo_s:hi_s], si[lo_s:hi_s], host_time, host_mono)
+            lo_o, lo_s = hi_o, hi_s
+            self._status(m, host_time)
+        self._take(o[lo_o:], oi[lo_o:], s[lo_s:], si[lo_s:], host_time, host_mono)
+
+    def _status(self, m: Status, host_time: float) -> None:
+        up = int(m.uptime_ms)
+        # An uptime that fell is a restart unless one was already seen since the previous STATUS (the rows of the
+        # new session came first and their time or sequence number fell back).
+        if self.last_uptime is not None and up + 1000 < self.last_uptime and self.newest is not None and \
+                len(self.restarts) == self.restarts_at_status:
+            self.restart_pending = f"STATUS uptime fell from {self.last_uptime / 1000:.3f} s to {up / 1000:.3f} s"
+        self.last_uptime = up
+        self.restarts_at_status = len(self.restarts)
+        for sk in self.sinks:  # sinks that take STATUS frames too (orient.mqtt, orient.mcapio)
+            if hasattr(sk, "status"):
+                sk.status(host_time, m)
+
+    def _take(self, o, oi, s, si, host_time: float, host_mono: float) -> None:
         if len(self.pend_o) or len(self.pend_s):
             o = np.concatenate([self.pend_o, o]) if len(self.pend_o) else o
             s = np.concatenate([self.pend_s, s]) if len(self.pend_s) else s
-            oi = np.concatenate([np.full(len(self.pend_o), -2), res.orientation_index])
-            si = np.concatenate([np.full(len(self.pend_s), -2), res.samples_index])
-        else:
-            oi, si = res.orientation_index, res.samples_index
+            oi = np.concatenate([np.full(len(self.pend_o), -2), oi])
+            si = np.concatenate([np.full(len(self.pend_s), -2), si])
+            self.pend_o, self.pend_s = _empty(0, self.P.ORIENTATION_DTYPE), _empty(0, self.P.SAMPLE_DTYPE)
         self._rows(o, oi, s, si, host_time, host_mono, final=False)
 
     def finish(self) -> None:
@@ -313,9 +330,10 @@ class Logger:
         ko = kind == 0
         o_row[row_of[ko]] = pos[ko]   # the last ORIENTATION of the instant (there is one)
         s_row[row_of[~ko]] = pos[~ko]
-        if not final:
-            # The last instant may still get its partner frame in the next batch.
-            last = nrows - 1
+        last = nrows - 1
+        if not final and not (o_row[last] >= 0 and s_row[last] >= 0):
+            # The last instant may still get its partner frame in the next batch (or the link goes quiet: then
+            # run_log writes it after DECODE_PERIOD_S).
             self.pend_o = o[o_row[last]:o_row[last] + 1].copy() if o_row[last] >= 0 else \
                 _empty(0, self.P.ORIENTATION_DTYPE)
             self.pend_s = s[s_row[last]:s_row[last] + 1].copy() if s_row[last] >= 0 else \
@@ -501,6 +519,8 @@ class Reader:
                 data = link.read()
                 if not data:
                     continue
+                if len(data) < READ_GATHER_BYTES:
+                    time.sleep(READ_GATHER_S)  # let a trickle gather: fewer, larger reads (far within the buffers)
                 with cv:
                     self.chunks.append(data)
                     self.queued += len(data)
@@ -605,6 +625,8 @@ def run_log(link: Link, path: str, duration: Optional[float] = None, count: Opti
                 decode()  # what came before the end (it may announce the end)
                 ended = "complete" if (link.kind != "port" or logger.end_announced) else "cut"
                 break
+            if not data:
+                logger.finish()  # the link is quiet: the instant held for its partner frame is complete
             if data:
                 if len(head) < 48:
                     head += data[:48 - len(head)]

@@ -93,9 +93,13 @@ _STATUS = struct.Struct("<IffIIIIIIIHBB3BB")
 STATUS_BODY_SIZE = _STATUS.size  # 48
 assert STATUS_BODY_SIZE == 48
 
-# Sequence tracking: a frame at most this many numbers behind the newest is late (reordered) or a duplicate;
-# one further behind means the sender restarted its counter.
+# Sequence tracking: a frame at most this many numbers behind the newest is late (reordered); one further behind
+# means the sender restarted its counter.
 SEQ_WINDOW = 1024
+# A frame repeating the seq and timestamp of one at most this many numbers behind the newest is a duplicate (a link
+# that sent it twice). Further behind, the same seq and timestamp again is a sender that started over and sends
+# what it sent before (a restarted device replaying a trace): a restart, not a duplicate to drop.
+DUP_WINDOW = 64
 
 
 def orientation_body_size(content: int) -> int:
@@ -338,10 +342,11 @@ class SeqTracker:
     """Classifies each accepted frame by its seq (u16, wrapping) and timestamp.
 
     Rules, with ``d = (seq - head) mod 65536`` and ``b = (head - seq) mod 65536`` for the newest seq ``head``:
-    same seq and timestamp as a frame received within the last SEQ_WINDOW numbers: duplicate (dropped);
+    same seq and timestamp as a frame received within the last DUP_WINDOW numbers: duplicate (dropped);
     else ``1 <= d < 32768``: forward (``d > 1`` is a gap of ``d - 1`` dropped frames); else ``b < SEQ_WINDOW`` and
     that seq not yet received: a late frame (reordered, delivered; one counted as dropped is uncounted); else
-    (far behind, or a seq received before with another timestamp) the sender restarted: seq_resets, tracking starts
+    (far behind, or a seq received before with another timestamp, or with the same one further back than DUP_WINDOW)
+    the sender restarted: seq_resets, tracking starts
     over from this frame. Only duplicates are withheld; every other valid frame is delivered.
     """
 
@@ -365,7 +370,7 @@ class SeqTracker:
         d = (seq - head) & 0xFFFF
         b = (head - seq) & 0xFFFF
         prev = int(self.seen[seq])
-        if b < SEQ_WINDOW and prev == t_us:
+        if b < DUP_WINDOW and prev == t_us:
             c.duplicates += 1
             return False
         if 1 <= d < 32768:

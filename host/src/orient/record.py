@@ -252,7 +252,8 @@ def record(bus, part: str, rate: float = 200.0, count: Optional[int] = None, dur
             acc.append(a)
             mag.append(m if m is not None else [math.nan] * 3)
     except KeyboardInterrupt:
-        pass
+        if count is not None or duration is not None:
+            failure = "interrupted before the requested " + ("count" if count is not None else "duration")
     t = np.asarray(ts) - (ts[0] if ts else 0.0)
     has_mag = imu.mag is not None
     tr = Trace(t, np.asarray(gyr).reshape(-1, 3), np.asarray(acc).reshape(-1, 3),
@@ -286,8 +287,9 @@ def run_record(bus, part: str, out_path: str, rate: float, count: Optional[int],
         print(f"orient record: cannot write {out_path}: {e.strerror or e}", file=sys.stderr)
         return 1
     if failure:
-        print(f"orient record: {failure}; the {len(tr)} samples read before are kept in {out_path}",
+        # Cut short (exit 4, orient.link.EXIT_CUT_SHORT): the samples read before the failure are kept.
+        print(f"orient record: {failure}; cut short: the {len(tr)} samples read before are kept in {out_path}",
               file=sys.stderr)
-        return 1
+        return 4
     print(f"orient record: {len(tr)} samples at {tr.meta['rate_hz']} Hz nominal into {out_path}", file=sys.stderr)
     return 0
