@@ -5,8 +5,8 @@
 # aarch64 / armhf: configure with cmake/<triple>.cmake (Debian's cross gcc), build, and run the C tests (CTest)
 #   under qemu-user (the toolchain files set CMAKE_CROSSCOMPILING_EMULATOR to "qemu-<arch> -L /usr/<triple>").
 # m4f: build the portable core (firmware/core) and protocol (firmware/protocol) for a Cortex-M4F with
-#   arm-none-eabi-gcc -mcpu=cortex-m4 -mfpu=fpv4-sp-d16 -mfloat-abi=hard -O2, link bench/m4f_main.c (runs the 9D
-#   estimator) with a minimal startup (bench/m4f_startup.c, bench/m4f.ld, --specs=nosys.specs) and print the
+#   arm-none-eabi-gcc -mcpu=cortex-m4 -mfpu=fpv4-sp-d16 -mfloat-abi=hard -O2, link firmware/mcu/m4f_main.c (runs the 9D
+#   estimator) with a minimal startup (firmware/mcu/m4f_startup.c, firmware/mcu/m4f.ld, --specs=nosys.specs) and print the
 #   flash/RAM size (arm-none-eabi-size). Linking without any OS layer is the proof that the core needs none.
 # Build folders: build-<triple>/, build-m4f/ (ignored by git). Parallelism: $JOBS (default 2).
 set -euo pipefail
@@ -58,18 +58,18 @@ m4f() {
     $cc "${cflags[@]}" -c "$f" -o "$o"
     objs+=("$o")
   done
-  $cc "${cflags[@]}" -c bench/m4f_main.c -o "$dir/m4f_main.o"
-  $cc "${cflags[@]}" -c bench/m4f_startup.c -o "$dir/m4f_startup.o"
+  $cc "${cflags[@]}" -c firmware/mcu/m4f_main.c -o "$dir/m4f_main.o"
+  $cc "${cflags[@]}" -c firmware/mcu/m4f_startup.c -o "$dir/m4f_startup.o"
   # Only the core/protocol objects, the image's main and startup, newlib's libm/libc (for sinf etc.), nosys stubs.
-  $cc "${arch[@]}" -nostartfiles --specs=nosys.specs -Wl,--gc-sections -Wl,-T,bench/m4f.ld \
+  $cc "${arch[@]}" -nostartfiles --specs=nosys.specs -Wl,--gc-sections -Wl,-T,firmware/mcu/m4f.ld \
       -Wl,-Map,"$dir/m4f.map" "$dir/m4f_startup.o" "$dir/m4f_main.o" "${objs[@]}" -lm -o "$dir/m4f.elf"
   echo "   libraries compiled (all functions, before --gc-sections):"
   arm-none-eabi-size -t "${objs[@]}" | tail -1 | awk '{printf "     text %s  data %s  bss %s bytes\n", $1, $2, $3}'
   echo "   image $dir/m4f.elf (estimator 9D + startup + libm):"
   arm-none-eabi-size "$dir/m4f.elf" | tail -1 | awk '{printf "     flash (text+data) %d bytes, RAM (data+bss, incl. 4 KiB stack) %d bytes\n", $1+$2, $2+$3}'
   # Same image with -fno-math-errno: sqrtf/sinf then need no errno, so newlib's 1 KiB reentrancy struct drops out.
-  $cc "${cflags[@]}" -fno-math-errno -nostartfiles --specs=nosys.specs -Wl,--gc-sections -Wl,-T,bench/m4f.ld \
-      bench/m4f_startup.c bench/m4f_main.c "${srcs[@]}" "${proto[@]}" -lm -o "$dir/m4f_noerrno.elf"
+  $cc "${cflags[@]}" -fno-math-errno -nostartfiles --specs=nosys.specs -Wl,--gc-sections -Wl,-T,firmware/mcu/m4f.ld \
+      firmware/mcu/m4f_startup.c firmware/mcu/m4f_main.c "${srcs[@]}" "${proto[@]}" -lm -o "$dir/m4f_noerrno.elf"
   arm-none-eabi-size "$dir/m4f_noerrno.elf" | tail -1 | awk '{printf "     with -fno-math-errno: flash %d bytes, RAM %d bytes\n", $1+$2, $2+$3}'
   # The FPv4-SP unit has no double precision: every double operation left in the core is a library call.
   local dbl
