@@ -19,7 +19,7 @@ Peers get the magnetometer's last sample where a slower magnetometer left a row 
 
 Everything that does not depend on Orient's settings is cached under ``--cache`` (default ``$ORIENT_CACHE`` or
 /tmp/orient-bench-cache): converted BROAD traces, generated simulated traces (file names carry a hash of the
-scenario and of imusim's source, so a changed generator regenerates), each trace's truth, and the peers' scores
+scenario and of imusim's generator, motion and sensor sources, so a changed generator regenerates), each trace's truth, and the peers' scores
 (keyed by the trace's SHA-1 and the peers' versions). A re-run for other Orient settings only replays Orient.
 
 Leave-one-out (``--leave-one-out``): over a small declared grid of estimator settings (``--grid NAME=V1,V2,...``,
@@ -114,8 +114,8 @@ def _sim_source_hash() -> str:
     import imusim
 
     h = hashlib.sha1()
-    for p in sorted(Path(imusim.__file__).parent.glob("*.py")):
-        h.update(p.read_bytes())
+    for name in ("generate.py", "motion.py", "sensor.py"):  # what a generated trace depends on
+        h.update((Path(imusim.__file__).parent / name).read_bytes())
     return h.hexdigest()[:10]
 
 
@@ -259,7 +259,10 @@ def run_orient(orientd: Path, trace: Path, mode: str, sets: Sequence[str], offli
         cmd += ["--set", s]
     if offline:
         cmd.append("--offline")
-    p = subprocess.run(cmd, capture_output=True, text=True)
+    try:
+        p = subprocess.run(cmd, capture_output=True, text=True)
+    except OSError as e:
+        raise RuntimeError(f"{' '.join(cmd)}: cannot run: {e}") from None
     if p.returncode != 0:
         raise RuntimeError(f"{' '.join(cmd)} failed (status {p.returncode}): {p.stderr.strip()[:500]}")
     head, _, body = p.stdout.partition("\n")
@@ -423,6 +426,20 @@ def main(argv=None) -> int:
             print(f"bench_families: no {fam} trials in {DATA / fam} (../shared/datasets next to the repository)",
                   file=sys.stderr)
             return 2
+    # Replay a private copy: a rebuild of the tree during the run must not change (or remove) the binary mid-way.
+    import shutil
+    import tempfile
+
+    bindir = tempfile.mkdtemp(prefix="bench-families-")
+    shutil.copy2(orientd, Path(bindir) / "orientd")
+    orientd_src, orientd = orientd, Path(bindir) / "orientd"
+    try:
+        return _main(args, fams, orientd, orientd_src, t_start)
+    finally:
+        shutil.rmtree(bindir, ignore_errors=True)
+
+
+def _main(args, fams, orientd: Path, orientd_src: Path, t_start: float) -> int:
     names = orientd_names(orientd)
     for s in args.set:
         if "=" not in s or s.split("=", 1)[0] not in names:
@@ -492,7 +509,7 @@ def main(argv=None) -> int:
 
     print("Accuracy per sensor family, one parameter set (issue 10 benchmark 1). RMS errors in degrees, scored as "
           "../shared/datasets/README.md says (orient.evaluate); means over the family's trials.")
-    print(f"Orient: {orientd} --replay TRACE --mode 9d|6d" + "".join(f" --set {s}" for s in base)
+    print(f"Orient: {orientd_src} --replay TRACE --mode 9d|6d" + "".join(f" --set {s}" for s in base)
           + ("   (peers: VQF " + _peer_versions().replace(",", ", ") + "; VQF defaults, Fusion and Madgwick as in "
              "bench_broad.py)" if args.peers else "   (no peers)"))
     summary = [print_family(f, trials, orient, peers if args.peers or args.offline else [], args.trials,

@@ -1,7 +1,8 @@
 /* SPDX-License-Identifier: MIT */
 /*
  * replay.c - `orientd --replay TRACE|- [--mode gyro|6d|9d] [--integrator euler|exp|exp-coning] [--max-gap S]
- *            [--latency S] [--set NAME=VALUE]...` (--set: any estimator setting by name, see ahrs_params.h)
+ *            [--latency S] [--set NAME=VALUE]... [--offline]` (--set: any estimator setting by name, see ahrs_params.h;
+ *            --offline: the forward-backward estimate of the whole trace, orient/offline.h, same output format)
  *
  * Runs the estimator over a trace (../shared/CONVENTIONS.md, "Replay contract") and writes CSV to stdout:
  *   t,qw,qx,qy,qz,bx,by,bz,incl_std,heading_std,flags
@@ -17,6 +18,8 @@
 
 #include "orient/ahrs.h"
 #include "orient/batch.h"
+#include "orient/error.h"
+#include "orient/offline.h"
 #include "ahrs_params.h"
 #include "replay.h"
 #include "trace.h"
@@ -25,7 +28,7 @@ static int usage(const char *why)
 {
     fprintf(stderr,
             "orientd: %s\nusage: orientd --replay TRACE|- [--mode gyro|6d|9d] [--integrator euler|exp|exp-coning] "
-            "[--max-gap S] [--latency S] [--set NAME=VALUE]...\n",
+            "[--max-gap S] [--latency S] [--set NAME=VALUE]... [--offline]\n",
             why);
     return 2;
 }
@@ -73,9 +76,106 @@ static char *put_time(char *p, double t)
     return p + snprintf(p, 40, fabs(t) < 1e10 ? "%.16g" : "%.17g", t);
 }
 
+/* One output row: t, then the estimate after that sample: v = q (w, x, y, z), bias (3), incl_std, heading_std. */
+static void put_row(double t, const double v[9], uint32_t flags)
+{
+    char line[320], *p = line;
+    p = put_time(p, t);
+    for (int i = 0; i < 9; i++) {
+        *p++ = ',';
+        p = put_fixed(p, v[i], i < 4 ? 9 : 7);
+    }
+    p += snprintf(p, 16, ",%u\n", (unsigned)flags);
+    fwrite(line, 1, (size_t)(p - line), stdout);
+}
+
+/* --offline: the whole trace into memory (10 doubles per sample, NaN rows where not measured), the forward-backward
+ * estimate (orient_offline_run), then the rows. Returns the exit status. */
+static int replay_offline(orient_trace *tr, const orient_ahrs_settings *settings, orient_mode mode)
+{
+    size_t n = 0, cap = 0;
+    double *in = NULL; /* per sample: t, gyr 3, acc 3, mag 3 */
+    orient_trace_sample s;
+    int rc;
+    while ((rc = orient_trace_next(tr, &s)) == 1) {
+        if (n == cap) {
+            size_t nc = cap ? 2 * cap : 4096;
+            double *ni = realloc(in, nc * 10 * sizeof(double));
+            if (!ni) {
+                free(in);
+                fprintf(stderr, "orientd: --offline: out of memory at sample %zu of the trace\n", n + 1);
+                return 1;
+            }
+            in = ni;
+            cap = nc;
+        }
+        double *row = in + 10 * n;
+        row[0] = s.t;
+        const orient_vec3 *v[3] = {s.has_gyr ? &s.gyr : NULL, s.has_acc ? &s.acc : NULL, s.has_mag ? &s.mag : NULL};
+        for (int j = 0; j < 3; j++) {
+            row[1 + 3 * j] = v[j] ? (double)v[j]->x : (double)NAN;
+            row[2 + 3 * j] = v[j] ? (double)v[j]->y : (double)NAN;
+            row[3 + 3 * j] = v[j] ? (double)v[j]->z : (double)NAN;
+        }
+        n++;
+    }
+    if (rc < 0) {
+        free(in);
+        fprintf(stderr, "orientd: %s\n", orient_trace_error(tr));
+        return 1;
+    }
+    if (n == 0) {
+        free(in);
+        return 0; /* a header with no rows: no rows out */
+    }
+    /* the core takes separate arrays: t[n], gyr/acc/mag[3n], outputs quat[4n], bias[3n], std[2n], flags[n] */
+    size_t ws = orient_offline_work_size(n, mode);
+    double *t = malloc(n * sizeof(double)), *g = malloc(3 * n * sizeof(double)), *a = malloc(3 * n * sizeof(double)),
+           *m = malloc(3 * n * sizeof(double)), *q = malloc(4 * n * sizeof(double)),
+           *b = malloc(3 * n * sizeof(double)), *sd = malloc(2 * n * sizeof(double));
+    uint32_t *f = malloc(n * sizeof(uint32_t));
+    void *w = ws ? malloc(ws) : NULL;
+    int status = 0;
+    if (!t || !g || !a || !m || !q || !b || !sd || !f || (ws && !w)) {
+        fprintf(stderr, "orientd: --offline: out of memory for %zu samples\n", n);
+        status = 1;
+    } else {
+        for (size_t k = 0; k < n; k++) {
+            t[k] = in[10 * k];
+            for (size_t j = 0; j < 3; j++) {
+                g[3 * k + j] = in[10 * k + 1 + j];
+                a[3 * k + j] = in[10 * k + 4 + j];
+                m[3 * k + j] = in[10 * k + 7 + j];
+            }
+        }
+        if (orient_offline_run(settings, mode, n, t, g, a, m, q, b, sd, f, w, ws) != ORIENT_OK) {
+            fprintf(stderr, "orientd: --offline: the estimate failed for %zu samples\n", n);
+            status = 1;
+        } else {
+            for (size_t k = 0; k < n; k++) {
+                const double v[9] = {q[4 * k],     q[4 * k + 1], q[4 * k + 2], q[4 * k + 3], b[3 * k],
+                                     b[3 * k + 1], b[3 * k + 2], sd[2 * k],    sd[2 * k + 1]};
+                put_row(t[k], v, f[k]);
+            }
+        }
+    }
+    free(in);
+    free(t);
+    free(g);
+    free(a);
+    free(m);
+    free(q);
+    free(b);
+    free(sd);
+    free(f);
+    free(w);
+    return status;
+}
+
 int orientd_replay_main(int argc, char **argv)
 {
     const char *path = NULL;
+    int offline = 0;
     orient_mode mode = ORIENT_MODE_9D;
     orient_ahrs_settings settings = orient_ahrs_default_settings;
 
@@ -116,6 +216,8 @@ int orientd_replay_main(int argc, char **argv)
                 return usage("--latency must be a number of seconds in [0, 1]");
             }
             settings.latency = (orient_real)l;
+        } else if (strcmp(a, "--offline") == 0) {
+            offline = 1;
         } else if (strcmp(a, "--set") == 0) {
             if (i + 1 >= argc) return usage("--set needs NAME=VALUE (an estimator setting)");
             char msg[1200];
@@ -127,6 +229,7 @@ int orientd_replay_main(int argc, char **argv)
         }
     }
     if (!path) return usage("--replay needs a trace path or -");
+    if (offline && mode == ORIENT_MODE_GYRO) return usage("--offline needs --mode 6d or 9d");
 
     static orient_trace tr;
     if (orient_trace_open(&tr, path) != 0) {
@@ -138,6 +241,15 @@ int orientd_replay_main(int argc, char **argv)
     setvbuf(stdout, outbuf, _IOFBF, sizeof outbuf);
     fputs("t,qw,qx,qy,qz,bx,by,bz,incl_std,heading_std,flags\n", stdout);
 
+    if (offline) {
+        int st = replay_offline(&tr, &settings, mode);
+        orient_trace_close(&tr);
+        if (fflush(stdout) != 0) {
+            fprintf(stderr, "orientd: writing the output failed: %s\n", strerror(errno));
+            return 1;
+        }
+        return st;
+    }
     static orient_batch run; /* the per-sample rule shared with the Python API (orient/batch.h) */
     orient_batch_init(&run, &settings, mode);
     orient_trace_sample s;
@@ -145,18 +257,10 @@ int orientd_replay_main(int argc, char **argv)
     while ((rc = orient_trace_next(&tr, &s)) == 1) {
         orient_batch_row r = orient_batch_step(&run, s.t, s.has_gyr ? &s.gyr : NULL, s.has_acc ? &s.acc : NULL,
                                                s.has_mag ? &s.mag : NULL, s.has_truth ? &s.truth : NULL);
-        char line[320], *p = line;
-        p = put_time(p, s.t);
-        const double v[8] = {(double)r.q.w, (double)r.q.x, (double)r.q.y, (double)r.q.z,
-                             (double)r.bias.x, (double)r.bias.y, (double)r.bias.z, (double)r.incl_std};
-        for (int i = 0; i < 8; i++) {
-            *p++ = ',';
-            p = put_fixed(p, v[i], i < 4 ? 9 : 7);
-        }
-        *p++ = ',';
-        p = put_fixed(p, (double)r.heading_std, 7);
-        p += snprintf(p, 16, ",%u\n", (unsigned)r.flags);
-        fwrite(line, 1, (size_t)(p - line), stdout);
+        const double v[9] = {(double)r.q.w,    (double)r.q.x,    (double)r.q.y,    (double)r.q.z,
+                             (double)r.bias.x, (double)r.bias.y, (double)r.bias.z, (double)r.incl_std,
+                             (double)r.heading_std};
+        put_row(s.t, v, r.flags);
     }
     if (rc < 0) {
         fflush(stdout);

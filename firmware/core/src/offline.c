@@ -133,6 +133,13 @@ static dq carrier(const double *qf, const double *qj)
     return dq_mul(tw, j);
 }
 
+/* A field sample at the estimator's precision (orient_real), as every pass sees it: so a caller with doubles
+ * (the Python API) and one whose reader stores orient_real (orientd --replay) get the same result. */
+static void mag_row(const double *in, double out[3])
+{
+    for (size_t j = 0; j < 3; j++) out[j] = (double)(orient_real)in[j];
+}
+
 static double wrap_pi(double a)
 {
     while (a > PI_D) a -= 2.0 * PI_D;
@@ -250,7 +257,7 @@ static int solve4(double A[4][4], double b[4], double x[4])
 #define HF_TUKEY 4.685          /* Tukey biweight cut-off, in robust standard deviations */
 #define HF_MIN_SCALE (0.5 * PI_D / 180.0)
 
-static void heading_segment(size_t n, const double *t, const double *mag, double *quat, double *stdv,
+static void heading_segment(size_t n, const double *t, const double *mag, double *quat, double *bias, double *stdv,
                             uint32_t *flags, const double *wq, const double *wU, const double *wV, double *ws,
                             double ref_norm, double ref_dip);
 
@@ -260,14 +267,15 @@ static void heading_segment(size_t n, const double *t, const double *mag, double
  * correction is d(t) = d0 - U(t) . b + V(t), U = integral of u, V = integral of u . b_hat. A robust weighted
  * least-squares fit of (d0, b) to the heading each clean field sample implies, with a zero-phase smoothing of its
  * residuals (what the constant-bias model misses), gives the correction at every row. */
-static void heading_in_hindsight(size_t n, const double *t, const double *mag, double *quat, double *stdv,
+static void heading_in_hindsight(size_t n, const double *t, const double *mag, double *quat, double *bias, double *stdv,
                                  uint32_t *flags, const double *wq, const double *wU, const double *wV, double *ws)
 {
     size_t k, m = 0;
     if (!mag) return;
     /* reference norm and dip: the densest half of the recording's values */
     for (k = 0; k < n; k++) {
-        const double *p = mag + 3 * k;
+        double p[3];
+        mag_row(mag + 3 * k, p);
         if (isnan(p[0]) || isnan(p[1]) || isnan(p[2])) continue;
         ws[m++] = sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
     }
@@ -276,7 +284,8 @@ static void heading_in_hindsight(size_t n, const double *t, const double *mag, d
     if (!(ref_norm > 0)) return;
     m = 0;
     for (k = 0; k < n; k++) {
-        const double *p = mag + 3 * k;
+        double p[3];
+        mag_row(mag + 3 * k, p);
         if (isnan(p[0]) || isnan(p[1]) || isnan(p[2])) continue;
         double mw[3], nm = sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
         if (!(nm > 0)) continue;
@@ -288,13 +297,13 @@ static void heading_in_hindsight(size_t n, const double *t, const double *mag, d
     size_t s0 = 0;
     for (k = 1; k <= n; k++) {
         if (k < n && !(flags[k] & ORIENT_AHRS_GAP)) continue;
-        heading_segment(k - s0, t + s0, mag + 3 * s0, quat + 4 * s0, stdv + 2 * s0, flags + s0, wq + 4 * s0,
-                        wU + 3 * s0, wV + s0, ws, ref_norm, ref_dip);
+        heading_segment(k - s0, t + s0, mag + 3 * s0, quat + 4 * s0, bias + 3 * s0, stdv + 2 * s0, flags + s0,
+                        wq + 4 * s0, wU + 3 * s0, wV + s0, ws, ref_norm, ref_dip);
         s0 = k;
     }
 }
 
-static void heading_segment(size_t n, const double *t, const double *mag, double *quat, double *stdv,
+static void heading_segment(size_t n, const double *t, const double *mag, double *quat, double *bias, double *stdv,
                             uint32_t *flags, const double *wq, const double *wU, const double *wV, double *ws,
                             double ref_norm, double ref_dip)
 {
@@ -305,7 +314,8 @@ static void heading_segment(size_t n, const double *t, const double *mag, double
     for (int widen = 0; widen < 4; widen++, gn *= 2, gd *= 2) {
         clean = 0;
         for (k = 0; k < n; k++) {
-            const double *p = mag + 3 * k;
+            double p[3];
+        mag_row(mag + 3 * k, p);
             ws[k] = 0.0;
             if (isnan(p[0]) || isnan(p[1]) || isnan(p[2])) continue;
             double mw[3], nm = sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
@@ -329,7 +339,9 @@ static void heading_segment(size_t n, const double *t, const double *mag, double
         if (!(ws[k] > 0.0)) continue;
         double mw[3];
         dq c = carrier(wq + 4 * k, quat + 4 * k);
-        dq_rotate(c, mag + 3 * k, mw);
+        double p[3];
+        mag_row(mag + 3 * k, p);
+        dq_rotate(c, p, mw);
         double d = atan2(mw[0], mw[1]);
         if (have_prev) d = prev + wrap_pi(d - prev);
         y[k] = d;
@@ -337,8 +349,12 @@ static void heading_segment(size_t n, const double *t, const double *mag, double
         have_prev = 1;
     }
 
-    /* robust fit of (d0, b) */
-    double par[4] = {0, 0, 0, 0}, scale = 10.0 * PI_D / 180.0;
+    /* robust fit of (d0, b); the prior of b is the 6D passes' mean bias over the stretch (the fit moves it only
+     * along the directions the body's up swept) */
+    double bbar[3] = {0, 0, 0};
+    for (k = 0; k < n; k++)
+        for (size_t j = 0; j < 3; j++) bbar[j] += bias[3 * k + j] / (double)n;
+    double par[4] = {0, bbar[0], bbar[1], bbar[2]}, scale = 10.0 * PI_D / 180.0;
     for (int it = 0; it < HF_ITER; it++) {
         double A[4][4] = {{0}}, bv[4] = {0}, sw = 0.0;
         if (it > 0) { /* unwrap each implied heading next to the model instead of its predecessor */
@@ -359,7 +375,10 @@ static void heading_segment(size_t n, const double *t, const double *mag, double
             sw += wt[k];
         }
         double lam = scale * scale / (HF_BIAS_PRIOR * HF_BIAS_PRIOR);
-        for (int i = 1; i < 4; i++) A[i][i] += lam;
+        for (int i = 1; i < 4; i++) {
+            A[i][i] += lam;
+            bv[i] += lam * bbar[i - 1];
+        }
         A[0][0] += 1e-12 * (sw + 1.0);
         if (solve4(A, bv, par) != 0) break;
         /* residuals' robust scale (MAD over the clean samples), then Tukey weights */
@@ -551,6 +570,6 @@ int orient_offline_run(const orient_ahrs_settings *settings, orient_mode mode, s
         std[2 * k + 0] = sqrt(vif * vib / (vif + vib));
         std[2 * k + 1] = sqrt(vhf * vhb / (vhf + vhb));
     }
-    if (nine) heading_in_hindsight(n, t, mag, quat, std, flags, wq, wU, wV, ws);
+    if (nine) heading_in_hindsight(n, t, mag, quat, bias, std, flags, wq, wU, wV, ws);
     return ORIENT_OK;
 }

@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: MIT
-"""The ``orient`` command line: ``orient ports | listen | log | convert | plot | eval | send | probe | record``.
+"""The ``orient`` command line: ``orient ports | listen | log | convert | smooth | plot | eval | send | probe | record``.
 
 ``main(argv)`` is a plain function (tests call it); data goes to stdout, diagnostics to stderr; the exit code is
 returned. Where a command reads frames, ``--port`` takes a serial device, a pyserial URL (``loop://``,
@@ -102,6 +102,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--format", choices=("mcap", "ros2"), help="default: from the output's suffix (.mcap)")
     p.add_argument("--world-frame", default="world", help="world (ENU) frame id (default world)")
     p.add_argument("--frame-id", default="imu_link", help="body frame id (default imu_link)")
+
+    p = sub.add_parser("smooth", help="offline estimate of a recording",
+                       description="The offline (forward-backward) estimate of a trace or an orient log with raw "
+                                   "samples: every row may use the samples after it (orient.smooth; the same code "
+                                   "and output format as orientd --replay TRACE --offline).")
+    p.add_argument("input", help="trace CSV, or an orient log recorded with SAMPLE frames")
+    p.add_argument("-o", "--output", required=True, help="CSV to write ('-' = stdout)")
+    p.add_argument("--mode", choices=("6d", "9d"), default="9d", help="default 9d")
+    p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                   help="estimator setting, as orientd --replay --set (repeatable)")
 
     p = sub.add_parser("plot", help="plot live or from a file", epilog=EXIT_EPILOG,
                        formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -255,6 +265,10 @@ def _run(args) -> int:
         from orient.estimate import run_eval
 
         return run_eval(args.estimate, args.trace, args.output, args.align, args.tol, args.offset, quiet=args.quiet)
+    if cmd == "smooth":
+        from orient.smooth import smooth
+
+        return smooth(args.input, args.output, args.mode, args.set)
     if cmd == "convert":
         from orient.convert import run_convert
 

@@ -89,15 +89,17 @@ def evaluate_files(estimate_path: str, trace_path: str, align: str = "auto", tol
     with file_bar(trace_path, "reading trace", quiet=quiet) as bar:
         tr = read_trace_table(trace_path, keep=("t",) + QCOLS + ("moving",), progress=bar.update_to)
     c = tr.columns
-    if "quat" not in tr.groups:
+    if "qw" not in c:
         raise EstimateError(f"{trace_path}: the trace has no truth (qw,qx,qy,qz) to evaluate against")
     if "not ground truth" in getattr(tr, "meta", {}).get("quaternion", ""):  # an orient log (issue 12)
         raise EstimateError(f"{trace_path}: its qw,qx,qy,qz are a device's own estimate (its metadata says so: "
                             f"'quaternion: {tr.meta['quaternion']}'), not ground truth to evaluate against")
-    tt, q_truth = c["t"], tr.groups["quat"]
+    tt = c.pop("t")
     n = len(tt)
-    moving = (c["moving"] == 1.0) if "moving" in c else None
-    del c, tr
+    q_truth = np.empty((n, 4))
+    for k, nm in enumerate(QCOLS):
+        q_truth[:, k] = c.pop(nm)
+    moving = (c.pop("moving") == 1.0) if "moving" in c else None
     if offset:
         et = et + offset
     aligned = False

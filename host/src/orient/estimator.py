@@ -94,6 +94,10 @@ def _declare(lib: ctypes.CDLL) -> None:
     lib.orientd_ahrs_param_set.argtypes = [vp, c.c_char_p, c.c_char_p, sz]
     lib.orientd_ahrs_param_names.restype = c.c_char_p
     lib.orientd_ahrs_param_names.argtypes = []
+    lib.orient_offline_work_size.restype = sz  # orient/offline.h
+    lib.orient_offline_work_size.argtypes = [sz, c.c_int]
+    lib.orient_offline_run.restype = c.c_int
+    lib.orient_offline_run.argtypes = [vp, c.c_int, sz, vp, vp, vp, vp, vp, vp, vp, vp, vp, sz]
 
 
 def _load() -> ctypes.CDLL:
@@ -211,6 +215,49 @@ class Estimator:
         ``mag`` (N,3) uT (any consistent unit); ``acc``/``mag`` None = never measured, a NaN row = not measured at
         that sample. Shapes that do not match, a partly-NaN row or a bad ``t`` are a ``ValueError`` naming the row.
         """
+        tt, g, a, m, n = self._inputs(t, gyr, acc, mag, self._t_last)
+        q = np.empty((n, 4))
+        bias = np.empty((n, 3))
+        std = np.empty((n, 2))
+        flags = np.empty(n, dtype=np.uint32)
+        if n:
+            self._lib.orient_batch_run(self._state, n, tt.ctypes.data, g.ctypes.data,
+                                       None if a is None else a.ctypes.data, None if m is None else m.ctypes.data,
+                                       None, q.ctypes.data, bias.ctypes.data, std.ctypes.data, flags.ctypes.data)
+            self._t_last = float(tt[-1])
+        self.bias, self.incl_std, self.heading_std, self.flags = bias, std[:, 0], std[:, 1], flags
+        return q
+
+    def offline_batch(self, t: Any, gyr: Any, acc: Any = None, mag: Any = None) -> np.ndarray:
+        """The offline (forward-backward) estimate of a whole recording: every row may use the samples after it
+        (the core's ``orient_offline_run``, firmware/core/include/orient/offline.h; what ``orientd --replay
+        --offline`` prints). Arguments, checks and outputs (``bias``, ``incl_std``, ``heading_std``, ``flags``) as
+        :meth:`update_batch`; modes 6d and 9d. It does not continue from, or change, the state of earlier
+        :meth:`update_batch` calls: the recording is run whole.
+        """
+        if self.mode == "gyro":
+            raise ValueError("orient.Estimator: the offline estimate needs mode 6d or 9d (gyro mode has no reference)")
+        tt, g, a, m, n = self._inputs(t, gyr, acc, mag, None)
+        q = np.empty((n, 4))
+        bias = np.empty((n, 3))
+        std = np.empty((n, 2))
+        flags = np.empty(n, dtype=np.uint32)
+        if n:
+            mode = MODES.index(self.mode)
+            ws = int(self._lib.orient_offline_work_size(n, mode))
+            work = np.empty(max(ws // 8, 1))
+            rc = self._lib.orient_offline_run(self._settings, mode, n, tt.ctypes.data, g.ctypes.data,
+                                              None if a is None else a.ctypes.data,
+                                              None if m is None else m.ctypes.data, q.ctypes.data, bias.ctypes.data,
+                                              std.ctypes.data, flags.ctypes.data, work.ctypes.data, ws)
+            if rc != 0:
+                raise RuntimeError(f"orient.Estimator: orient_offline_run failed ({rc}) for {n} samples")
+        self.bias, self.incl_std, self.heading_std, self.flags = bias, std[:, 0], std[:, 1], flags
+        return q
+
+    @staticmethod
+    def _inputs(t: Any, gyr: Any, acc: Any, mag: Any, t_last: Optional[float]):
+        """The arrays as the core takes them (contiguous float64), checked (see :meth:`update_batch`)."""
         tt = np.ascontiguousarray(t, dtype=np.float64)
         if tt.ndim != 1:
             raise ValueError(f"t must be one-dimensional (N,), not shape {tt.shape}")
@@ -230,24 +277,16 @@ class Estimator:
                 i = int(np.flatnonzero(step <= 0)[0]) + 1
                 raise ValueError(f"t[{i}] = {float(tt[i])!r} is not after t[{i - 1}] = {float(tt[i - 1])!r} "
                                  "(t must increase)")
-            if self._t_last is not None and not tt[0] > self._t_last:
-                raise ValueError(f"t[0] = {float(tt[0])!r} is not after the previous batch's last t = {self._t_last!r} "
+            if t_last is not None and not tt[0] > t_last:
+                raise ValueError(f"t[0] = {float(tt[0])!r} is not after the previous batch's last t = {t_last!r} "
                                  "(t must increase)")
-        q = np.empty((n, 4))
-        bias = np.empty((n, 3))
-        std = np.empty((n, 2))
-        flags = np.empty(n, dtype=np.uint32)
-        if n:
-            self._lib.orient_batch_run(self._state, n, tt.ctypes.data, g.ctypes.data,
-                                       None if a is None else a.ctypes.data, None if m is None else m.ctypes.data,
-                                       None, q.ctypes.data, bias.ctypes.data, std.ctypes.data, flags.ctypes.data)
-            self._t_last = float(tt[-1])
-        self.bias, self.incl_std, self.heading_std, self.flags = bias, std[:, 0], std[:, 1], flags
-        return q
+        return tt, g, a, m, n
 
 
 def estimate(t: Any, gyr: Any, acc: Any = None, mag: Any = None, mode: str = "9d", *,
-             q0: Optional[Sequence[float]] = None, **settings: Any) -> np.ndarray:
+             q0: Optional[Sequence[float]] = None, offline: bool = False, **settings: Any) -> np.ndarray:
     """Orientation of every sample, (N,4) w,x,y,z body->world ENU: ``Estimator(mode, q0=q0, **settings)
-    .update_batch(t, gyr, acc, mag)`` (see :class:`Estimator`)."""
-    return Estimator(mode, q0=q0, **settings).update_batch(t, gyr, acc, mag)
+    .update_batch(t, gyr, acc, mag)`` (see :class:`Estimator`); ``offline=True``: ``.offline_batch(...)``, the
+    forward-backward estimate of the whole recording (6d and 9d)."""
+    est = Estimator(mode, q0=q0, **settings)
+    return est.offline_batch(t, gyr, acc, mag) if offline else est.update_batch(t, gyr, acc, mag)
