@@ -202,6 +202,22 @@ def test_second_logger_on_a_port_is_refused_with_the_pid(tmp_path, capsys):
         pty.close()
 
 
+def test_another_program_holding_the_port_is_named(capsys):
+    """A program that takes no lock (root may open a TIOCEXCL port too) can read bytes meant for the log: named."""
+    pty = _Pty()
+    with open(pty.path, "rb") as f:
+        holder = subprocess.Popen(["sleep", "30"], stdin=f)
+    try:
+        os.write(pty.master, _stream(10))
+        assert main(["listen", "--port", pty.path, "--count", "3"]) == 0
+        err = capsys.readouterr().err
+        assert f"is also open in PID {holder.pid} (sleep 30)" in err
+    finally:
+        holder.kill()
+        holder.wait()
+        pty.close()
+
+
 def test_listen_cut_short_and_complete(tmp_path, capsys):
     cap = tmp_path / "c.bin"
     cap.write_bytes(_stream(50))
@@ -408,6 +424,46 @@ def test_frames_waiting_in_the_port_at_open_are_logged(tmp_path):
     pty.close()
     assert res.get("rc") == 0
     assert len(_log_columns(out)["t"]) == 40
+
+
+def test_orientd_1khz_full_frames_nothing_lost_from_the_start(tmp_path):
+    """orientd streams 1 kHz full frames (126 B per sample) over a pty from the moment it gets START, sent once the
+    logger holds the port: the log has every sample from the first one after START to the trace's end, no hole, no
+    sequence gap, and exits 0 (orientd announces the end of its trace)."""
+    if not ORIENTD.exists():
+        pytest.skip(f"{ORIENTD} not built")
+    from orient.trace import Trace, write_trace
+
+    n = 3000
+    write_trace(str(tmp_path / "t.csv"), Trace(np.arange(n) / 1000.0, np.zeros((n, 3)) + [0.01, 0, 0],
+                                              np.tile([0, 0, 9.81], (n, 1)), np.tile([20.0, 0, -40], (n, 1)), None,
+                                              None, {"source": "x"}))
+    link = tmp_path / "pty"
+    d = subprocess.Popen([str(ORIENTD), "--imu", "sim", "--trace", str(tmp_path / "t.csv"), "--realtime", "--port",
+                          "pty", "--pty-link", str(link), "--content", "all", "--samples", "--stopped"],
+                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    out = tmp_path / "k.csv"
+    lg = None
+    try:
+        _wait_until(link.is_symlink, "orientd's pty")
+        lg = subprocess.Popen([PY, "-m", "orient.cli", "log", "--port", link, "-o", str(out), "-q"],
+                              stderr=subprocess.PIPE)
+        _wait_until(lambda: Path(str(out) + ".part").exists(), "orient log to open the port")
+        fd = os.open(os.path.realpath(link), os.O_WRONLY | os.O_NOCTTY)
+        os.write(fd, b"\0" + P.Encoder(seq=1).command(P.CMD_START))  # a write takes none of the logger's bytes
+        os.close(fd)
+        _, err = lg.communicate(timeout=60)
+    finally:
+        for p in (d, lg):
+            if p is not None and p.poll() is None:
+                p.kill()
+    err = err.decode()
+    assert lg.returncode == 0 and "dropped 0," in err, err
+    c = _log_columns(out)
+    steps = np.rint(np.diff(c["t"]) * 1000).astype(int)
+    assert len(c["t"]) > 500 and np.all(steps == 1), "a hole in the log"
+    assert c["t"][-1] == pytest.approx((n - 1) / 1000.0)
+    assert np.isfinite(c["gx"]).all() and np.isfinite(c["qw"]).all() and np.isfinite(c["mx"]).any()
 
 
 # ---- 8. diagnoses ------------------------------------------------------------------------------------------

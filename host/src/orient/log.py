@@ -481,8 +481,8 @@ class Logger:
         v[:, 29] = invalid
         self.invalid_q += int(((invalid & INVALID_QUAT) != 0).sum())
         self.invalid_other += int(((invalid & INVALID_VALUE) != 0).sum())
-        fmt = _FMT
-        lines = "\n".join([fmt % tuple(r) for r in v.tolist()]).replace("nan", "").split("\n")
+        # One printf over the whole block (cheaper than one per row); NaN prints as "nan", which becomes empty.
+        lines = (((_FMT + "\n") * n) % tuple(v.ravel().tolist())).replace("nan", "").split("\n")[:-1]
         self.rows += n
         self.output(RowBlock(COLUMNS, v, lines))
 
