@@ -93,8 +93,11 @@ if(ORIENT_BUILD_TESTS)
   endif()
   # The C++ check of the public headers (extern "C", C++-clean declarations): only where a C++ compiler exists,
   # so a C-only toolchain still builds everything else.
-  include(CheckLanguage)
-  check_language(CXX)
+  # A cross build uses the C++ compiler its toolchain file names, or none (never the host's).
+  if(NOT CMAKE_CROSSCOMPILING)
+    include(CheckLanguage)
+    check_language(CXX)
+  endif()
   if(CMAKE_CXX_COMPILER)
     enable_language(CXX)
     add_subdirectory(tests/cpp)

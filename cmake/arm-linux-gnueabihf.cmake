@@ -5,6 +5,12 @@
 set(CMAKE_SYSTEM_NAME Linux)
 set(CMAKE_SYSTEM_PROCESSOR arm)
 set(CMAKE_C_COMPILER arm-linux-gnueabihf-gcc)
+# C++ (only tests/cpp uses it) where Debian's g++-arm-linux-gnueabihf is installed; without it that test is left out
+# (the top-level CMakeLists.txt never falls back to the host's C++ compiler in a cross build).
+find_program(ORIENT_CROSS_CXX arm-linux-gnueabihf-g++)
+if(ORIENT_CROSS_CXX)
+  set(CMAKE_CXX_COMPILER ${ORIENT_CROSS_CXX})
+endif()
 set(CMAKE_FIND_ROOT_PATH /usr/arm-linux-gnueabihf)
 set(CMAKE_FIND_ROOT_PATH_MODE_PROGRAM NEVER)
 set(CMAKE_FIND_ROOT_PATH_MODE_LIBRARY ONLY)

@@ -1,4 +1,4 @@
-/* m4f.ld - memory map of a generic Cortex-M4F part for the size check (e.g. STM32F405: 1 MiB flash at
+/* firmware/mcu/m4f.ld - memory map of a generic Cortex-M4F part for the size check (e.g. STM32F405: 1 MiB flash at
  * 0x08000000, 128 KiB SRAM at 0x20000000; RM0090 section 2.3). Only used by scripts/cross.sh. */
 ENTRY(Reset_Handler)
 MEMORY

@@ -1,7 +1,8 @@
 /* SPDX-License-Identifier: MIT */
 /*
  * m4f_main.c - a small bare-metal image that runs the Orient estimator (9D) on a Cortex-M4F, built and sized by
- * scripts/cross.sh. It proves the portable core links with no OS: only the core's sources, libm and this file.
+ * scripts/cross.sh m4f (firmware/mcu/README.md). It proves the portable core links with no OS: only the core's
+ * sources, libm and this file.
  * The input is synthetic (a body turning about a tilted axis in a constant field), made on the chip, so the image
  * needs no data; the result goes to a volatile so nothing is optimized away.
  */
@@ -23,7 +24,8 @@ int main(void)
         orient_vec3 gyr = {ORIENT_R(0.0), ORIENT_R(0.0), ORIENT_R(0.5)};
         orient_vec3 acc = {ORIENT_R(0.0), ORIENT_R(0.0), ORIENT_R(9.81)};
         orient_vec3 mag = {ORIENT_R(20.0) * orient_sin(yaw), ORIENT_R(20.0) * orient_cos(yaw), ORIENT_R(-40.0)};
-        m4f_flags = orient_ahrs_update(&ahrs, (double)i * 0.01, gyr, &acc, (i % 4 == 0) ? &mag : 0);
+        /* The float-dt entry point: no double arithmetic on a single-precision FPU (see firmware/mcu/README.md). */
+        m4f_flags = orient_ahrs_update_dt(&ahrs, dt, gyr, &acc, (i % 4 == 0) ? &mag : 0);
     }
     {
         orient_quat q = orient_ahrs_quat(&ahrs);

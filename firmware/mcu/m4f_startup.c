@@ -1,7 +1,7 @@
 /* SPDX-License-Identifier: MIT */
 /*
- * m4f_startup.c - minimal Cortex-M4F startup for the size check image (bench/m4f_main.c): vector table, copy .data,
- * zero .bss, enable the FPU (CPACR CP10/CP11 full access, ARMv7-M ARM B3.2.20), call main. No OS, no libc start.
+ * m4f_startup.c - minimal Cortex-M4F startup for the size check image (firmware/mcu/m4f_main.c): vector table,
+ * copy .data, zero .bss, enable the FPU (CPACR CP10/CP11 full access, ARMv7-M ARM B3.2.20), call main. No OS, no libc start.
  */
 #include <stdint.h>
 

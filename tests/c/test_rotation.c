@@ -845,9 +845,12 @@ static void test_totality(void)
  * ORIENT_DOUBLE build the reference has the same precision as the code under test and both errors count: x3.
  * The norm must stay within 1e-6 of 1 at every step.
  */
+#ifndef ORIENT_TEST_INTEGRATE_STEPS /* fewer under qemu-system-arm (scripts/cross.sh m4f); the bound scales with N */
+#define ORIENT_TEST_INTEGRATE_STEPS 10000000
+#endif
 static void test_integrate_long(void)
 {
-    const long N = 10000000;
+    const long N = ORIENT_TEST_INTEGRATE_STEPS;
     const R dt = (R)0.005;
     orient_quat q = orient_quat_identity();
     dquat qd = {1, 0, 0, 0};
