@@ -39,21 +39,25 @@ def read_estimate(path: str, columns: Optional[Sequence[str]] = None,
     return read_log(path, columns=columns, progress=progress)
 
 
-def match_times(est_t: np.ndarray, trace_t: np.ndarray, tol: Optional[float] = None) -> np.ndarray:
-    """For each trace time the index of the nearest estimate time within ``tol``, or -1."""
+def match_times(est_t: np.ndarray, trace_t: np.ndarray, tol: Optional[float] = None,
+                block: int = 1 << 18) -> np.ndarray:
+    """For each trace time the index of the nearest estimate time within ``tol``, or -1 (in blocks of trace
+    times, so the temporaries stay small for a long trace)."""
     if tol is None:
         tol = 0.5 * float(np.median(np.diff(trace_t))) if len(trace_t) > 1 else 1e-6
     out = np.full(len(trace_t), -1, dtype=np.int64)
     if len(est_t) == 0:
         return out
-    j = np.clip(np.searchsorted(est_t, trace_t), 1, max(len(est_t) - 1, 1))
-    j0 = j - 1
-    if len(est_t) == 1:
-        best = np.zeros(len(trace_t), dtype=np.int64)
-    else:
-        best = np.where(np.abs(est_t[j0] - trace_t) <= np.abs(est_t[j] - trace_t), j0, j)
-    ok = np.abs(est_t[best] - trace_t) <= tol
-    out[ok] = best[ok]
+    for k in range(0, len(trace_t), block):
+        tt = trace_t[k:k + block]
+        j = np.clip(np.searchsorted(est_t, tt), 1, max(len(est_t) - 1, 1))
+        j0 = j - 1
+        if len(est_t) == 1:
+            best = np.zeros(len(tt), dtype=np.int64)
+        else:
+            best = np.where(np.abs(est_t[j0] - tt) <= np.abs(est_t[j] - tt), j0, j)
+        ok = np.abs(est_t[best] - tt) <= tol
+        out[k:k + block][ok] = best[ok]
     return out
 
 
@@ -89,17 +93,15 @@ def evaluate_files(estimate_path: str, trace_path: str, align: str = "auto", tol
     with file_bar(trace_path, "reading trace", quiet=quiet) as bar:
         tr = read_trace_table(trace_path, keep=("t",) + QCOLS + ("moving",), progress=bar.update_to)
     c = tr.columns
-    if "qw" not in c:
+    if "quat" not in tr.groups:
         raise EstimateError(f"{trace_path}: the trace has no truth (qw,qx,qy,qz) to evaluate against")
     if "not ground truth" in getattr(tr, "meta", {}).get("quaternion", ""):  # an orient log (issue 12)
         raise EstimateError(f"{trace_path}: its qw,qx,qy,qz are a device's own estimate (its metadata says so: "
                             f"'quaternion: {tr.meta['quaternion']}'), not ground truth to evaluate against")
-    tt = c.pop("t")
+    tt, q_truth = c["t"], tr.groups["quat"]
     n = len(tt)
-    q_truth = np.empty((n, 4))
-    for k, nm in enumerate(QCOLS):
-        q_truth[:, k] = c.pop(nm)
-    moving = (c.pop("moving") == 1.0) if "moving" in c else None
+    moving = (c["moving"] == 1.0) if "moving" in c else None
+    del c, tr
     if offset:
         et = et + offset
     aligned = False
@@ -109,10 +111,13 @@ def evaluate_files(estimate_path: str, trace_path: str, align: str = "auto", tol
         offset += shift
         aligned = True
     idx = match_times(et, tt, tol)
-    ok = idx >= 0
     q_est = np.full((n, 4), np.nan)
-    q_est[ok] = eq[idx[ok]]
-    matched = int(ok.sum())
+    matched = 0
+    for k in range(0, n, 1 << 18):  # in blocks: no (N, 4) temporary
+        sel = idx[k:k + (1 << 18)]
+        ok = sel >= 0
+        q_est[k:k + (1 << 18)][ok] = eq[sel[ok]]
+        matched += int(ok.sum())
     if not matched and n:  # issue 12: say so, rather than "truth is missing"
         raise EstimateError(f"{estimate_path} and {trace_path} do not overlap in time: estimate t {et[0]:.6f} .. "
                             f"{et[-1]:.6f} s{f' (after an offset of {offset:+.6f} s)' if offset else ''}, trace t "
