@@ -84,10 +84,11 @@ SIM_SCENARIOS: List[Tuple[str, dict, dict]] = [
 
 # Leave-one-out candidates: a few key settings (names of firmware/app/ahrs_params.c), kept when orientd knows them.
 LOO_GRID: Dict[str, List[str]] = {
-    "tau_acc": ["1.5", "6"],
-    "tau_mag": ["10", "50"],
-    "gyr_noise": ["0.0005", "0.005"],
-    "mag_dir_noise": ["0.02", "0.2"],
+    "tau_acc": ["1.5", "4"],  # default 2.5 s
+    "gyr_noise": ["0.00006", "0.0005"],  # default 0.00017 rad/s/sqrt(Hz)
+    "mag_noise": ["0.003", "0.03"],  # default 0.01
+    "mag_floor": ["0.02", "0.1"],  # default 0.05
+    "tau_mag": ["10", "50"],  # (the complementary heading filter's, where it exists)
 }
 
 
@@ -362,6 +363,10 @@ def print_family(fam: str, trials: List[Trial], orient: List[dict], peers: List[
                    r6=_ratio(m["Orient"][3], m["VQF"][3]), worst=float(r[k]), worst_name=trials[idx[k]].name)
         print(f"  Orient / VQF: 9D total {out['r9']:.3f}, 6D inclination {out['r6']:.3f}; worst single trial 9D "
               f"total {out['worst']:.2f}x ({out['worst_name']}); trials above 1.5x: {int(np.sum(r > 1.5))}")
+    if offline_rows is not None:
+        cov = np.mean([offline_rows[i]["cover"] for i in idx], axis=0)
+        print(f"  Orient offline std coverage: heading 9D {100 * cov[0]:.0f} %, inclination 9D {100 * cov[1]:.0f} %, "
+              f"6D {100 * cov[2]:.0f} %")
     if offline_rows is not None and "VQF offline" in m:
         f9 = _ratio(m["Orient offline"][0], m["VQF offline"][0])
         f6 = _ratio(m["Orient offline"][3], m["VQF offline"][3])

@@ -4,8 +4,10 @@
 The input is a trace (../shared/CONVENTIONS.md) or an ``orient log`` CSV with raw samples (SAMPLE frames give it
 the trace columns ``t, gx..az, mx..mz``); the estimate is the C core's ``orient_offline_run`` through
 :meth:`orient.Estimator.offline_batch`, the same code as ``orientd --replay TRACE --offline``, and the output is
-written in ``orientd --replay``'s format (``t,qw,qx,qy,qz,bx,by,bz,incl_std,heading_std,flags``, the same digits),
-so for a trace the two are the same file. Every row may use the samples after it: for recorded data, never live.
+written in ``orientd --replay``'s format (``t,qw,qx,qy,qz,bx,by,bz,incl_std,heading_std,flags``, its fixed-point
+writer reproduced digit for digit). For a trace the two agree to rounding: in 6D they are the same file; in 9D the
+C trace reader and numpy may round a field value to single precision differently, which moves the last digit.
+Every row may use the samples after it: for recorded data, never live.
 """
 from __future__ import annotations
 
