@@ -56,6 +56,8 @@ if(TARGET orientd)
     string(REGEX REPLACE \"ExecStart=[^ \\n]*orientd\" \"ExecStart=${_bindir}/orientd\" _unit \"\${_unit}\")
     file(WRITE \"${_unit_out}\" \"\${_unit}\")" COMPONENT daemon)
   install(FILES ${_unit_out} DESTINATION ${ORIENT_SYSTEMD_UNIT_DIR} COMPONENT daemon)
-  # 60-orientd.rules (udev) and orientd.sysusers.conf (sysusers.d) join here, by those names, once they exist in
-  # firmware/linux (ORIENT_UDEV_RULES_DIR, ORIENT_SYSUSERS_DIR above).
+  install(FILES ${PROJECT_SOURCE_DIR}/firmware/linux/60-orientd.rules DESTINATION ${ORIENT_UDEV_RULES_DIR}
+          COMPONENT daemon)
+  install(FILES ${PROJECT_SOURCE_DIR}/firmware/linux/orientd.sysusers.conf DESTINATION ${ORIENT_SYSUSERS_DIR}
+          RENAME orientd.conf COMPONENT daemon)
 endif()

@@ -1,0 +1,38 @@
+# SPDX-License-Identifier: MIT
+# Zephyr build of Orient (zephyr/module.yml): the core, and with CONFIG_ORIENT_PROTOCOL / CONFIG_ORIENT_DRIVERS the
+# protocol and the drivers, as one Zephyr library. The same sources and headers as the CMake build; orient/version.h
+# is generated from the top-level project(VERSION) the same way.
+if(CONFIG_ORIENT)
+  set(ORIENT_ROOT ${CMAKE_CURRENT_LIST_DIR}/..)
+  file(READ ${ORIENT_ROOT}/CMakeLists.txt _orient_top)
+  if(NOT _orient_top MATCHES "project\\(orient VERSION ([0-9]+)\\.([0-9]+)\\.([0-9]+)")
+    message(FATAL_ERROR "orient: no project(orient VERSION x.y.z) in ${ORIENT_ROOT}/CMakeLists.txt")
+  endif()
+  set(PROJECT_VERSION_MAJOR ${CMAKE_MATCH_1})
+  set(PROJECT_VERSION_MINOR ${CMAKE_MATCH_2})
+  set(PROJECT_VERSION_PATCH ${CMAKE_MATCH_3})
+  set(PROJECT_VERSION ${CMAKE_MATCH_1}.${CMAKE_MATCH_2}.${CMAKE_MATCH_3})
+  configure_file(${ORIENT_ROOT}/cmake/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/include/orient/version.h @ONLY)
+
+  zephyr_library_named(orient)
+  file(GLOB _orient_core ${ORIENT_ROOT}/firmware/core/src/*.c)
+  zephyr_library_sources(${_orient_core})
+  zephyr_include_directories(${ORIENT_ROOT}/firmware/core/include ${CMAKE_CURRENT_BINARY_DIR}/include)
+  if(CONFIG_ORIENT_PROTOCOL)
+    file(GLOB _orient_protocol ${ORIENT_ROOT}/firmware/protocol/*.c)
+    zephyr_library_sources(${_orient_protocol})
+    zephyr_include_directories(${ORIENT_ROOT}/firmware/protocol/include)
+  endif()
+  if(CONFIG_ORIENT_DRIVERS)
+    file(GLOB _orient_drivers ${ORIENT_ROOT}/firmware/drivers/*.c)
+    zephyr_library_sources(${_orient_drivers})
+    zephyr_include_directories(${ORIENT_ROOT}/firmware/drivers/include)
+    zephyr_library_include_directories(${ORIENT_ROOT}/firmware/drivers) # drv_util.h (internal)
+  endif()
+  # Global, not per library: the application's files must see the same orient_real as the library's.
+  if(CONFIG_ORIENT_DOUBLE)
+    zephyr_compile_definitions(ORIENT_DOUBLE=1)
+  else()
+    zephyr_compile_definitions(ORIENT_DOUBLE=0)
+  endif()
+endif()
