@@ -97,6 +97,33 @@ def startup_cpu(tmp: Path) -> float:
     return ru.ru_utime + ru.ru_stime
 
 
+def inprocess_cpu(rate: float, seconds: float = 1.0) -> float:
+    """CPU seconds that decoding and formatting `seconds` of full frames at `rate` take in this process (no port,
+    no thread, rows to a null sink): the logger's own work, apart from reading and start-up."""
+    from orient import log as LG
+    from orient import protocol as P
+
+    enc = P.Encoder(0)
+    n = int(rate * seconds)
+    data = b"".join(enc.orientation(1_000_000 + int(i * 1e6 / rate), (1.0, 0, 0, 0), euler=(0, 0, 0),
+                                    bias=(1e-3, 0, 0), std=(0.01, 0.1))
+                    + enc.sample(1_000_000 + int(i * 1e6 / rate), (0.01, 0.02, 0.03), (0.1, 0.2, 9.8),
+                                 (20.0, 1.0, -40.0)) for i in range(n))
+
+    class Null:
+        def write(self, block):
+            pass
+
+    dec = P.Decoder()
+    lg = LG.Logger(Null(), err=open(os.devnull, "w"))
+    step = max(1, len(data) // int(20 * seconds))  # 50 ms batches, as orient log decodes them
+    c0 = time.process_time()
+    for k in range(0, len(data), step):
+        lg.feed(dec.feed_bulk(data[k:k + step]), time.time(), time.monotonic())
+    lg.finish()
+    return time.process_time() - c0
+
+
 def wait_path(path: Path, timeout: float, proc=None) -> None:
     end = time.monotonic() + timeout
     while not os.path.lexists(path):
@@ -192,7 +219,9 @@ def main() -> int:
               f"and SAMPLE gyro+acc+mag: 2 frames per sample)")
         last = err.strip().splitlines()[-1] if err.strip() else ""
         print(f"  orient log exit {log.returncode}; {last}")
-        print(f"  frames/s: {2 * rows / max(wall, 1e-9):.0f} over the logger's {wall:.2f} s wall; rows {rows}; "
+        stream_s = max(1e-9, wall - (t_open - t0))
+        print(f"  frames/s logged: {2 * rows / stream_s:.0f} over the {stream_s:.2f} s from start to the logger's end "
+              f"(the device sends {2 * a.rate:.0f}); rows {rows}; "
               f"sent after the port was open {len(expected)}, missing from the log {missing}; "
               f"sequence gaps (dropped frames) {seq_dropped}")
         print(f"  CPU of orient log: {cpu:.2f} s user+sys over {wall:.2f} s = {100 * cpu / wall:.1f} % of one core "
@@ -200,6 +229,9 @@ def main() -> int:
         base = startup_cpu(tmp)
         print(f"  of which start-up and exit (orient log of a 1-frame file): {base:.2f} s; the rest over the "
               f"{a.seconds:g} s of streaming: {100 * max(0.0, cpu - base) / a.seconds:.1f} % of one core")
+        work = min(inprocess_cpu(a.rate) for _ in range(3))
+        print(f"  decoding and formatting alone (in this process, best of 3): {100 * work:.1f} % of one core per "
+              f"second of stream")
         return 0 if missing == 0 and seq_dropped == 0 else 1
 
 
