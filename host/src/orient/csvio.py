@@ -45,7 +45,7 @@ PARSE_BATCH = 1 << 16
 cache, which makes it twice as fast as on a whole block."""
 
 THREADS = 0
-"""Threads that parse blocks (0: up to 4, as many as there are CPUs; 1: none)."""
+"""Threads that parse the blocks of a large file (0: two where there are two CPUs; 1: none)."""
 
 PathOrFile = Union[str, "os.PathLike[str]", IO[str], IO[bytes]]
 
@@ -78,6 +78,8 @@ def _tables():
 
 
 _POP, _CTZ, _LOW, _UPTO, _TAIL, _POW10 = _tables()
+_HIGH = np.array([((1 << 16) - 1) ^ ((1 << (16 - k)) - 1) for k in range(17)], dtype=np.uint16)  # top k lanes
+_FIRST = np.array([1 << (16 - k) if k else 0 for k in range(17)], dtype=np.uint16)  # lane of the first char
 _UPTO16 = _UPTO.view("V16").reshape(17)  # one 16-byte item per row: a 1-D take is much faster than a 2-D one
 _TAIL16 = _TAIL.view("V16").reshape(17)
 _DIV = np.array([10.0 ** -k if k < 0 else 1.0 for k in range(-22, 23)])  # index e10 + 22
@@ -103,6 +105,56 @@ def _pack(grid_bool: np.ndarray) -> np.ndarray:
     return np.packbits(grid_bool.reshape(-1), bitorder="little").view(np.uint16)
 
 
+def parse_simple(buf: np.ndarray, starts: np.ndarray, lengths: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+    """The common case, fast: ``[-]digits[.digits]`` of at most 16 characters and 15 digits (what printf's
+    ``%.9g`` / ``%f`` and ``repr`` write for most values). Returns (values, slow) as :func:`parse_numbers`, whose
+    forms (exponents, a ``+``, ...) this one hands back as slow.
+
+    The 16 bytes that end where the field ends are gathered as one word, so the field sits right-aligned in it;
+    the lanes left of the ``.`` move up one lane (the point squeezed out), the digit lanes are kept, and eight
+    digits at a time become an integer M; the value is M / 10**(digits after the point), exact (M < 2**53).
+    """
+    n = len(starts)
+    values = np.empty(n, dtype=np.float64)
+    if n == 0:
+        return values, np.zeros(0, dtype=np.int64)
+    words = np.ndarray((len(buf) - 15,), dtype="V16", buffer=buf, strides=(1,))
+    w = words[starts + lengths - 16]
+    g = w.view(np.uint8).reshape(n, 16)
+    ln = np.minimum(lengths, 16).astype(np.uint8)
+    inside = np.take(_HIGH, ln)
+    dig = _pack((g - np.uint8(48)) < 10) & inside
+    dot = _pack(g == 46) & inside
+    neg = _pack(g == 45) & inside
+    del g
+    first = np.take(_FIRST, ln)
+    ok = (dig | dot | neg) == inside
+    ok &= (neg & ~first) == 0                           # a '-' only first
+    ok &= (dot & (dot - np.uint16(1))) == 0             # at most one '.'
+    nd = np.take(_POP, dig)
+    ok &= (nd > 0) & (nd <= 15) & (lengths <= 16)
+    q = np.take(_CTZ, dot)                                       # the '.' lane; 16: none
+    nf = np.where(q < 16, 15 - q.astype(np.int16), 0)   # digits after the point
+    w = w.view(np.uint64).reshape(n, 2)
+    sh = w << _S8
+    sh[:, 1] |= w[:, 0] >> _S56
+    keep = np.take(_UPTO16, q).view(np.uint64).reshape(n, 2)
+    w &= ~keep
+    sh &= keep
+    w |= sh
+    del sh, keep
+    w &= np.take(_TAIL16, nd).view(np.uint64).reshape(n, 2)
+    w &= _M1
+    w = _eight_digits(w)
+    m = w[:, 0] * _E8 + w[:, 1]
+    del w
+    np.divide(m.astype(np.float64), np.take(_POW10, nf), out=values)
+    values *= 1.0 - 2.0 * ((neg & first) != 0)         # the sign (of zero too: "-0" -> -0.0, as float() gives)
+    values[ln == 0] = np.nan
+    slow = np.flatnonzero(~ok & (ln > 0))
+    return values, slow
+
+
 def parse_numbers(buf: np.ndarray, starts: np.ndarray, lengths: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
     """Parse the decimal numbers ``buf[starts[i] : starts[i] + lengths[i]]``.
 
@@ -119,7 +171,7 @@ def parse_numbers(buf: np.ndarray, starts: np.ndarray, lengths: np.ndarray) -> T
     words = np.ndarray((len(buf) - 15,), dtype="V16", buffer=buf, strides=(1,))
     g = words[starts].view(np.uint8).reshape(n, 16)
     ln = np.minimum(lengths, 16).astype(np.uint8)
-    inside = _LOW[ln]
+    inside = np.take(_LOW, ln)
     dig = _pack((g - np.uint8(48)) < 10)
     dot = _pack(g == 46)
     exp = _pack((g | np.uint8(32)) == 101)
@@ -134,13 +186,13 @@ def parse_numbers(buf: np.ndarray, starts: np.ndarray, lengths: np.ndarray) -> T
     ok = (dig | dot | exp | sgn) == inside
     ok &= (lengths <= 16) & (ln > 0)
     ok &= ((dot & (dot - np.uint16(1))) | (exp & (exp - np.uint16(1)))) == 0  # at most one '.' and one 'e'
-    e_pos = np.minimum(_CTZ[exp], ln)          # mantissa end (the field end without an exponent)
-    mant = _LOW[e_pos]
+    e_pos = np.minimum(np.take(_CTZ, exp), ln)          # mantissa end (the field end without an exponent)
+    mant = np.take(_LOW, e_pos)
     ok &= (sgn & ~(np.uint16(1) | (exp << np.uint16(1)))) == 0  # a sign first or right after the 'e'
     ok &= (dot & ~mant) == 0
-    nd = _POP[dig & mant]
+    nd = np.take(_POP, dig & mant)
     ok &= (nd > 0) & (nd <= 15)
-    dot_pos = np.minimum(_CTZ[dot], e_pos)    # no '.': a virtual one at the mantissa end
+    dot_pos = np.minimum(np.take(_CTZ, dot), e_pos)    # no '.': a virtual one at the mantissa end
     nf = e_pos.astype(np.int16) - dot_pos.astype(np.int16) - 1
     np.maximum(nf, 0, out=nf)                 # digits after the point
     e10 = -nf
@@ -163,12 +215,12 @@ def parse_numbers(buf: np.ndarray, starts: np.ndarray, lengths: np.ndarray) -> T
     w = words[starts + e_pos - 16].view(np.uint64).reshape(n, 2)
     sh = w << _S8
     sh[:, 1] |= w[:, 0] >> _S56
-    keep = _UPTO16[dot_pos.astype(np.int16) - e_pos + 16].view(np.uint64).reshape(n, 2)
+    keep = np.take(_UPTO16, dot_pos.astype(np.int16) - e_pos + 16).view(np.uint64).reshape(n, 2)
     w &= ~keep
     sh &= keep
     w |= sh
     del sh, keep
-    w &= _TAIL16[nd].view(np.uint64).reshape(n, 2)
+    w &= np.take(_TAIL16, nd).view(np.uint64).reshape(n, 2)
     w &= _M1
     w = _eight_digits(w)
     m = w[:, 0] * _E8 + w[:, 1]
@@ -177,8 +229,8 @@ def parse_numbers(buf: np.ndarray, starts: np.ndarray, lengths: np.ndarray) -> T
     v *= 1.0 - 2.0 * (neg & np.uint16(1))     # the sign (of zero too, as float() gives "-0" -> -0.0)
     # One exact division or multiplication by a power of ten (no masked ufuncs: both tables, one of them 1).
     ix = (np.clip(e10, -22, 22) + 22).astype(np.intp)
-    np.divide(v, _DIV[ix], out=values)
-    values *= _MUL[ix]
+    np.divide(v, np.take(_DIV, ix), out=values)
+    values *= np.take(_MUL, ix)
     values[ln == 0] = np.nan
     slow = np.flatnonzero(~ok & (ln > 0))
     return values, slow
@@ -236,6 +288,7 @@ class Table:
     rows: int = 0
     first_line: int = 0                      # line number of the first data row
     text_columns: List[str] = field(default_factory=list)  # lenient columns dropped because they hold text
+    groups: Dict[str, np.ndarray] = field(default_factory=dict)  # group name -> (N, k); its columns are views
 
 
 class _Source:
@@ -300,7 +353,8 @@ def read_table(path_or_file: PathOrFile, *, name: Optional[str] = None,
                want: Optional[Callable[[List[str]], Sequence[str]]] = None,
                strict: Sequence[str] = (), check: Optional[Callable[[Chunk], None]] = None,
                keep: Optional[Sequence[str]] = None, progress: Optional[Callable[[int, Optional[int]], None]] = None,
-               what: str = "file", chunk_bytes: int = CHUNK_BYTES) -> Table:
+               what: str = "file", groups: Optional[Dict[str, Sequence[str]]] = None,
+               chunk_bytes: int = CHUNK_BYTES) -> Table:
     """Read a CSV file of the dialect.
 
     ``header_check(table)`` runs on the metadata and header (raise :class:`CsvError` to refuse them);
@@ -309,16 +363,17 @@ def read_table(path_or_file: PathOrFile, *, name: Optional[str] = None,
     ``text_columns``). ``check(chunk)`` sees every block of parsed rows, in order (raise to refuse a row); ``keep``
     names the parsed columns the result holds (default: all parsed), so a caller can check more columns than it
     keeps in memory. ``progress(bytes_done, bytes_total)`` is called after each block. ``what`` names the kind of
-    file in the message for a file without a header ("empty trace: no header row").
+    file in the message for a file without a header ("empty trace: no header row"). ``groups`` (name -> column
+    names) stores kept columns side by side in one (N, k) array per group (``Table.groups``; the columns are views).
     """
     src = _Source(path_or_file, name)
     try:
-        return _read(src, header_check, want, strict, check, keep, progress, what, chunk_bytes)
+        return _read(src, header_check, want, strict, check, keep, progress, what, groups, chunk_bytes)
     finally:
         src.done()
 
 
-def _read(src: _Source, header_check, want, strict, check, keep, progress, what, chunk_bytes) -> Table:
+def _read(src: _Source, header_check, want, strict, check, keep, progress, what, groups, chunk_bytes) -> Table:
     name = src.name
     # The head: metadata lines and the header row (read until a non-'#', non-blank line is complete).
     raw = b""
@@ -378,7 +433,7 @@ def _read(src: _Source, header_check, want, strict, check, keep, progress, what,
     ncol = len(header)
     table.first_line = header_line + 1
 
-    out: Dict[str, List[np.ndarray]] = {c: [] for c in names if c in keep_set}
+    store = _Store([c for c in names if c in keep_set], groups or {}, src.size)
     text_cols: set = set()
     pending = b"\n".join(lines[header_at + 1:])  # normalized bytes after the header row
     line_no = header_line + 1                    # file line number of pending's first line
@@ -386,8 +441,10 @@ def _read(src: _Source, header_check, want, strict, check, keep, progress, what,
     need_more = False
     # Blocks are parsed by a few threads (numpy releases the GIL in its loops) and handed on in file order, so the
     # checks see the rows in order and the first bad block in the file is the one reported.
-    workers = THREADS if THREADS > 0 else min(4, os.cpu_count() or 1)
-    pool = ThreadPoolExecutor(workers) if workers > 1 and (src.size is None or src.size > 2 * chunk_bytes) else None
+    # Each block in flight holds about 10x its size in temporaries: threads only for files much larger than that.
+    workers = THREADS if THREADS > 0 else min(2, os.cpu_count() or 1)
+    big = src.size is not None and src.size > 32 * chunk_bytes
+    pool = ThreadPoolExecutor(workers) if workers > 1 and big else None
     queue: Deque = deque()
 
     def submit(body: bytes, first: int):
@@ -400,9 +457,7 @@ def _read(src: _Source, header_check, want, strict, check, keep, progress, what,
         vals, nrows, ends, data = job.result() if pool is not None else job
         if check is not None:
             check(Chunk(name, first, vals, seen, data, ends))
-        for c in out:
-            if c not in text_cols:
-                out[c].append(vals[c])
+        store.add(vals, nrows, len(data))
         rows_total += nrows
         if progress is not None:
             progress(done, src.size)
@@ -449,13 +504,75 @@ def _read(src: _Source, header_check, want, strict, check, keep, progress, what,
     if progress is not None:
         progress(done_bytes, src.size)
     table.rows = rows_total
-    for c, parts in out.items():
-        if c in text_cols:
-            continue
-        table.columns[c] = parts[0] if len(parts) == 1 else (np.concatenate(parts) if parts else np.zeros(0))
-        parts.clear()
+    table.columns, table.groups = store.result(text_cols)
     table.text_columns = [c for c in names if c in text_cols]
     return table
+
+
+class _Store:
+    """The kept columns, filled block by block into arrays allocated once for the whole file (sized from the file's
+    size and the first block's bytes per row, grown by half where that was short), so the result costs no
+    concatenation; columns of a group share one (N, k) array."""
+
+    def __init__(self, names: List[str], groups: Dict[str, Sequence[str]], size: Optional[int]):
+        self.names = names
+        self.size = size
+        self.groups = {g: list(cols) for g, cols in groups.items() if all(c in names for c in cols)}
+        self.where: Dict[str, Tuple[str, int]] = {}
+        for g, cols in self.groups.items():
+            for k, c in enumerate(cols):
+                self.where[c] = (g, k)
+        self.arrays: Dict[str, np.ndarray] = {}
+        self.n = 0
+        self.cap = 0
+        self.bytes_done = 0
+
+    def _alloc(self, cap: int) -> None:
+        new: Dict[str, np.ndarray] = {}
+        for g, cols in self.groups.items():
+            new[g] = np.empty((cap, len(cols)))
+        for c in self.names:
+            if c not in self.where:
+                new[c] = np.empty(cap)
+        for key, a in self.arrays.items():
+            new[key][:self.n] = a[:self.n]
+        self.arrays = new
+        self.cap = cap
+
+    def add(self, vals: Dict[str, np.ndarray], nrows: int, nbytes: int) -> None:
+        self.bytes_done += nbytes
+        if self.n + nrows > self.cap:
+            if self.cap == 0 and self.size:
+                est = int(self.size / max(nbytes / max(nrows, 1), 1.0) * 1.05) + 16
+            else:
+                est = int(self.cap * 1.5)
+            self._alloc(max(est, self.n + nrows))
+        n0, n1 = self.n, self.n + nrows
+        for c in self.names:
+            if c not in vals:
+                continue
+            if c in self.where:
+                g, k = self.where[c]
+                self.arrays[g][n0:n1, k] = vals[c]
+            else:
+                self.arrays[c][n0:n1] = vals[c]
+        self.n = n1
+
+    def result(self, text_cols: set) -> Tuple[Dict[str, np.ndarray], Dict[str, np.ndarray]]:
+        if self.cap == 0:
+            self._alloc(0)
+        groups = {g: self.arrays[g][:self.n] for g in self.groups}
+        cols: Dict[str, np.ndarray] = {}
+        for c in self.names:
+            if c in text_cols:
+                continue
+            if c in self.where:
+                g, k = self.where[c]
+                cols[c] = groups[g][:, k]
+            else:
+                cols[c] = self.arrays[c][:self.n]
+        self.arrays = {}
+        return cols, groups
 
 
 def _parse_block(data: bytes, first_line: int, ncol: int, header: List[str], names: List[str], cols: List[int],
@@ -463,7 +580,7 @@ def _parse_block(data: bytes, first_line: int, ncol: int, header: List[str], nam
     """Parse a block of whole lines (ending with LF); returns ({name: (rows,) values}, rows, ends, data)."""
     b = np.frombuffer(data, dtype=np.uint8)
     nrows = data.count(b"\n")
-    sep = np.flatnonzero((b == 44) | (b == 10))
+    sep = np.flatnonzero((b == 44) | (b == 10)).astype(np.int32)  # positions in a block: int32 halves the memory
     if len(sep) != nrows * ncol or not (b[sep[ncol - 1::ncol]] == 10).all():
         _row_by_row(data, first_line, ncol, header, name, strict)
         raise CsvError(f"{name}:{first_line}: malformed rows")  # not reached: the row pass names the line
@@ -488,11 +605,16 @@ def _parse_block(data: bytes, first_line: int, ncol: int, header: List[str], nam
     vals = np.empty(len(starts))
     slows = []
     for b0 in range(0, len(starts), PARSE_BATCH):  # batches whose temporaries stay in the CPU's cache
-        v, sl = parse_numbers(buf, starts[b0:b0 + PARSE_BATCH], lengths[b0:b0 + PARSE_BATCH])
+        v, sl = parse_simple(buf, starts[b0:b0 + PARSE_BATCH], lengths[b0:b0 + PARSE_BATCH])
         vals[b0:b0 + PARSE_BATCH] = v
         if len(sl):
             slows.append(sl + b0)
-    slow = np.concatenate(slows) if slows else slows
+    slow = np.concatenate(slows) if slows else np.zeros(0, dtype=np.int64)
+    if len(slow):
+        # Exponents and the other forms: the general vectorized parser; what it does not take goes to float().
+        v, sl = parse_numbers(buf, starts[slow], lengths[slow])
+        vals[slow] = v
+        slow = slow[sl]
     del buf
     if len(slow):
         bad: List[int] = []
