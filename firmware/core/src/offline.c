@@ -10,7 +10,7 @@
 #include "orient/quat.h"
 
 #define PI_D 3.14159265358979323846
-#define OFFLINE_WORK_PER_SAMPLE 13 /* doubles: forward quaternion 4, U 3, V 1, scratch 5 */
+#define OFFLINE_WORK_PER_SAMPLE 14 /* doubles: forward quaternion 4, U 3, V 1, scratch 6 */
 
 /* The state flags that describe the estimate (joined over both passes), as opposed to the input row. */
 #define STATE_FLAGS                                                                                                 \
@@ -398,23 +398,26 @@ static void heading_segment(size_t n, const double *t, const double *mag, double
         }
     }
 
-    /* zero-phase smoothing of the weighted residuals: forward sums in ws[3n..] (S_wr, S_w) then backward */
-    double *fs = ws + 3 * n; /* 2 per row: the caller gives 5 n in all */
-    double s_r = 0.0, s_w = 0.0;
+    /* zero-phase smoothing of the weighted residuals: forward sums in ws[3n..] (S_wr, S_w, S_wrr) then backward */
+    double *fs = ws + 3 * n; /* 3 per row: the caller gives 6 n in all */
+    double s_r = 0.0, s_w = 0.0, s_rr = 0.0;
     for (k = 0; k < n; k++) {
         double a = k ? exp(-fmax(t[k] - t[k - 1], 0.0) / HF_TAU) : 0.0;
         if (!(a >= 0)) a = 0.0;
         s_r *= a;
         s_w *= a;
+        s_rr *= a;
         if (wt[k] > 0) {
             double r = y[k] - (par[0] - par[1] * wU[3 * k] - par[2] * wU[3 * k + 1] - par[3] * wU[3 * k + 2] + wV[k]);
             s_r += wt[k] * r;
             s_w += wt[k];
+            s_rr += wt[k] * r * r;
         }
-        fs[2 * k] = s_r;
-        fs[2 * k + 1] = s_w;
+        fs[3 * k] = s_r;
+        fs[3 * k + 1] = s_w;
+        fs[3 * k + 2] = s_rr;
     }
-    double b_r = 0.0, b_w = 0.0, sw_all = 0.0;
+    double b_r = 0.0, b_w = 0.0, b_rr = 0.0, sw_all = 0.0;
     for (k = 0; k < n; k++) sw_all += wt[k];
     double var_fit = scale * scale / fmax(sw_all, 1.0);
     for (k = n; k-- > 0;) {
@@ -422,15 +425,18 @@ static void heading_segment(size_t n, const double *t, const double *mag, double
         if (!(a >= 0)) a = 0.0;
         b_r *= a;
         b_w *= a;
-        double own_r = 0.0, own_w = 0.0;
+        b_rr *= a;
+        double own_r = 0.0, own_w = 0.0, own_rr = 0.0;
         if (wt[k] > 0) {
-            own_r = wt[k] * (y[k] - (par[0] - par[1] * wU[3 * k] - par[2] * wU[3 * k + 1] - par[3] * wU[3 * k + 2] +
-                                     wV[k]));
+            double r = y[k] - (par[0] - par[1] * wU[3 * k] - par[2] * wU[3 * k + 1] - par[3] * wU[3 * k + 2] + wV[k]);
+            own_r = wt[k] * r;
             own_w = wt[k];
+            own_rr = wt[k] * r * r;
         }
         b_r += own_r;
         b_w += own_w;
-        double W = fs[2 * k + 1] + b_w - own_w, S = fs[2 * k] + b_r - own_r;
+        b_rr += own_rr;
+        double W = fs[3 * k + 1] + b_w - own_w, S = fs[3 * k] + b_r - own_r, SS = fs[3 * k + 2] + b_rr - own_rr;
         double corr = W > 1e-9 ? S / (W + 1.0) : 0.0; /* shrunk towards the model where the field is sparse */
         double d = par[0] - par[1] * wU[3 * k] - par[2] * wU[3 * k + 1] - par[3] * wU[3 * k + 2] + wV[k] + corr;
         dq q = dq_mul(dq_rz(d), carrier(wq + 4 * k, quat + 4 * k));
@@ -439,7 +445,11 @@ static void heading_segment(size_t n, const double *t, const double *mag, double
         quat[4 * k + 1] = q.x / nq;
         quat[4 * k + 2] = q.y / nq;
         quat[4 * k + 3] = q.z / nq;
-        double sd = sqrt(scale * scale / (W + 1.0) + var_fit);
+        /* heading std: the spread of the field's headings about the smoothed curve near the row (errors of nearby
+         * field samples are correlated: field direction, inclination; so not divided by their count), with the
+         * global robust scale as one pseudo-sample where the field is sparse, plus the fit's own uncertainty */
+        double spread = W > 1e-9 ? fmax(SS - S * S / W, 0.0) : 0.0;
+        double sd = sqrt((spread + scale * scale) / (W + 1.0) + var_fit);
         stdv[2 * k + 1] = sd > PI_D ? PI_D : sd;
         flags[k] |= ORIENT_AHRS_MAG_USED;
         if (!(wt[k] > 0.0) && !isnan(mag[3 * k])) flags[k] |= ORIENT_AHRS_MAG_REJECTED;
@@ -567,8 +577,10 @@ int orient_offline_run(const orient_ahrs_settings *settings, orient_mode mode, s
         quat[4 * k + 2] = (double)q.y;
         quat[4 * k + 3] = (double)q.z;
         for (size_t j = 0; j < 3; j++) bias[3 * k + j] = (1.0 - wi) * bias[3 * k + j] + wi * bb[j];
-        std[2 * k + 0] = sqrt(vif * vib / (vif + vib));
-        std[2 * k + 1] = sqrt(vhf * vhb / (vhf + vhb));
+        /* the two passes share every accelerometer sample, so their errors are not independent: the joined std is
+         * the weighted sum of theirs (full correlation), not sqrt(var_f var_b / (var_f + var_b)) */
+        std[2 * k + 0] = (1.0 - wi) * sqrt(vif) + wi * sqrt(vib);
+        std[2 * k + 1] = (1.0 - wh) * sqrt(vhf) + wh * sqrt(vhb);
     }
     if (nine) heading_in_hindsight(n, t, mag, quat, bias, std, flags, wq, wU, wV, ws);
     return ORIENT_OK;

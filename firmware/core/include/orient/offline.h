@@ -16,8 +16,9 @@
  *  4. the join: per row, the difference q_b (x) q_f^-1 (world frame) is split into its twist about the vertical
  *     (heading) and the remaining swing (inclination), and each is applied to the forward estimate in the
  *     proportion the two estimates' variances give (w = var_f / (var_f + var_b): the more certain one dominates),
- *     with orient_quat_pow (interp.h). The reported standard deviations are the combined ones,
- *     sqrt(var_f var_b / (var_f + var_b)), clamped to pi; the bias is joined with the inclination weight. A row
+ *     with orient_quat_pow (interp.h). The reported standard deviations are joined with the same
+ *     weights (the passes share the samples, so their errors are taken as fully correlated), clamped to pi; the
+ *     bias is joined with the inclination weight. A row
  *     where only one pass is initialized takes that pass. This is the 6D result.
  *  5. 9D: the heading from every clean magnetometer sample. The forward pass's heading on the joined inclination
  *     drifts by u . (b - b_hat) (u: the body's up, b_hat: that pass's bias estimate, b: the true bias), so its
@@ -27,14 +28,15 @@
  *     time; (d0, b) are fitted by iteratively reweighted least squares (Tukey weights: a heading pull inconsistent
  *     with the gyro is left out), and the fit's residuals are smoothed zero-phase (5 s) for what a constant bias
  *     does not explain. Through a disturbance the heading follows the gyro with the fitted bias. The heading std
- *     is the residuals' robust scale over the clean samples near the row, plus the fit's own uncertainty.
+ *     is the spread of the clean samples' headings about the smoothed curve near the row (the global robust scale
+ *     where the field is sparse), plus the fit's own uncertainty.
  * Flags: the forward pass's ORIENT_AHRS_GAP and ORIENT_AHRS_BAD_INPUT (they describe the input row), OR-ed with
  * the state flags (initialized, rest, rejections) of both passes; in 9D MAG_USED on every row once the heading
  * comes from the field, MAG_REJECTED on the field samples the heading fit left out.
  *
  * Memory: no heap; the caller gives the outputs (9 doubles and one uint32_t per sample) and, in 9D, a work area of
- * 13 doubles per sample (orient_offline_work_size); about 3 * sizeof(orient_batch) of stack. A whole file at
- * once: 76 B per sample in 6D, 180 B in 9D (a 200 Hz hour: 130 MB).
+ * 14 doubles per sample (orient_offline_work_size); about 3 * sizeof(orient_batch) of stack. A whole file at
+ * once: 76 B per sample in 6D, 188 B in 9D (a 200 Hz hour: 135 MB).
  * Cost: 5 estimator passes (6D), plus the heading fit's 6 passes over the field samples in 9D.
  * Deterministic: the same input gives the same output, bit for bit.
  */
@@ -56,7 +58,7 @@ extern "C" {
  * is a sample that is not integrated, reported as BAD_INPUT). settings NULL: orient_ahrs_default_settings. mode:
  * ORIENT_MODE_6D or ORIENT_MODE_9D.
  * Outputs, all required: quat[4n] (w, x, y, z, body->world ENU), bias[3n] (rad/s), std[2n] (inclination, heading,
- * rad), flags[n]. work: orient_offline_work_size(n, mode) bytes, aligned for double (9D: 13 doubles per sample;
+ * rad), flags[n]. work: orient_offline_work_size(n, mode) bytes, aligned for double (9D: 14 doubles per sample;
  * 6D: none, work may be NULL).
  * Returns ORIENT_OK, or ORIENT_EINVAL (outputs untouched) for a NULL required array, n == 0, a work area too small,
  * or the gyro mode (which has no reference to smooth towards).
