@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """The one reader of Orient's CSV dialect: trace files, ``orient log`` files and ``orientd --replay`` output.
 
 The dialect (../shared/CONVENTIONS.md, "Trace files"): UTF-8 (a BOM is skipped), LF or CRLF line ends; ``#`` lines
