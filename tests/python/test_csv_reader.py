@@ -289,16 +289,14 @@ def test_commands_take_quiet_and_print_no_bar_when_piped(tmp_path):
     import sys
 
     from imusim.cli import build_parser
-    from orient.cli import main  # noqa: F401  (the parser is built inside main)
 
     sp = build_parser()
     for argv in (["generate", "static", "-o", "x.csv", "--quiet"], ["import", "vqf", "f.npz", "-o", "x", "-q"],
                  ["allan", "t.csv", "--quiet"]):
         assert sp.parse_args(argv).quiet
     out = tmp_path / "g.csv"
-    r = subprocess.run([sys.executable, "-m", "imusim.cli", "generate", "static", "--duration", "2", "-o", str(out)]
-                       if False else [sys.executable, "-c", "import sys; from imusim.cli import main; "
-                                      f"sys.exit(main(['generate', 'static', '--duration', '2', '-o', {str(out)!r}]))"],
+    r = subprocess.run([sys.executable, "-c", "import sys; from imusim.cli import main; "
+                        f"sys.exit(main(['generate', 'static', '--duration', '2', '-o', {str(out)!r}]))"],
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
     assert r.stderr.count("\n") == 1 and "\r" not in r.stderr and "%|" not in r.stderr  # the one summary line

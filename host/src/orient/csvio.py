@@ -81,7 +81,10 @@ def _tables():
 _POP, _CTZ, _LOW, _UPTO, _TAIL, _POW10 = _tables()
 _HIGH = np.array([((1 << 16) - 1) ^ ((1 << (16 - k)) - 1) for k in range(17)], dtype=np.uint16)  # top k lanes
 _FIRST = np.array([1 << (16 - k) if k else 0 for k in range(17)], dtype=np.uint16)  # lane of the first char
-_UPTO16 = _UPTO.view("V16").reshape(17)  # one 16-byte item per row: a 1-D take is much faster than a 2-D one
+_UPTO16 = _UPTO.view("V16").reshape(17)
+_TAIL16M = (_TAIL & np.uint64(0x0F0F0F0F0F0F0F0F)).view("V16").reshape(17)  # digit lanes as values (ASCII & 15)
+_SCALE_Q = np.array([10.0 ** (15 - q) for q in range(16)] + [1.0])  # '.' in lane q: 15 - q digits after it
+_SIGN2 = np.array([1.0, -1.0])  # one 16-byte item per row: a 1-D take is much faster than a 2-D one
 _TAIL16 = _TAIL.view("V16").reshape(17)
 _DIV = np.array([10.0 ** -k if k < 0 else 1.0 for k in range(-22, 23)])  # index e10 + 22
 _MUL = np.array([10.0 ** k if k > 0 else 1.0 for k in range(-22, 23)])
@@ -92,6 +95,13 @@ _K1, _K2, _K3 = np.uint64(2561), np.uint64(6553601), np.uint64(42949672960001)
 _S8, _S16, _S32, _S56 = np.uint64(8), np.uint64(16), np.uint64(32), np.uint64(56)
 _E8 = np.uint64(10 ** 8)
 PAD = 16  # bytes of padding before and after a chunk, so 16-byte gathers never leave the buffer
+
+
+def _eight_digits_masked(w: np.ndarray) -> np.ndarray:
+    """As :func:`_eight_digits`, of bytes that are digit values already (0..9)."""
+    w = (w * _K1) >> _S8
+    w = ((w & _M2) * _K2) >> _S16
+    return ((w & _M3) * _K3) >> _S32
 
 
 def _eight_digits(w: np.ndarray) -> np.ndarray:
@@ -128,14 +138,11 @@ def parse_simple(buf: np.ndarray, starts: np.ndarray, lengths: np.ndarray) -> Tu
     dot = _pack(g == 46) & inside
     neg = _pack(g == 45) & inside
     del g
-    first = np.take(_FIRST, ln)
-    ok = (dig | dot | neg) == inside
-    ok &= (neg & ~first) == 0                           # a '-' only first
-    ok &= (dot & (dot - np.uint16(1))) == 0             # at most one '.'
+    # Every character a digit, a '.' or a '-'; the '-' only first; at most one '.'; 1..15 digits; <= 16 chars.
+    bad = ((dig | dot | neg) ^ inside) | (neg & ~np.take(_FIRST, ln)) | (dot & (dot - np.uint16(1)))
     nd = np.take(_POP, dig)
-    ok &= (nd > 0) & (nd <= 15) & (lengths <= 16)
-    q = np.take(_CTZ, dot)                                       # the '.' lane; 16: none
-    nf = np.where(q < 16, 15 - q.astype(np.int16), 0)   # digits after the point
+    ok = (bad == 0) & ((nd - np.uint8(1)) < 15) & (lengths <= 16)
+    q = np.take(_CTZ, dot)                              # the '.' lane; 16: none
     w = w.view(np.uint64).reshape(n, 2)
     sh = w << _S8
     sh[:, 1] |= w[:, 0] >> _S56
@@ -144,15 +151,15 @@ def parse_simple(buf: np.ndarray, starts: np.ndarray, lengths: np.ndarray) -> Tu
     sh &= keep
     w |= sh
     del sh, keep
-    w &= np.take(_TAIL16, nd).view(np.uint64).reshape(n, 2)
-    w &= _M1
-    w = _eight_digits(w)
+    w &= np.take(_TAIL16M, nd).view(np.uint64).reshape(n, 2)  # the digit lanes, as digit values
+    w = _eight_digits_masked(w)
     m = w[:, 0] * _E8 + w[:, 1]
     del w
-    np.divide(m.astype(np.float64), np.take(_POW10, nf), out=values)
-    values *= 1.0 - 2.0 * ((neg & first) != 0)         # the sign (of zero too: "-0" -> -0.0, as float() gives)
-    values[ln == 0] = np.nan
-    slow = np.flatnonzero(~ok & (ln > 0))
+    np.divide(m.astype(np.float64), np.take(_SCALE_Q, q), out=values)
+    values *= np.take(_SIGN2, (neg != 0).view(np.uint8))  # the sign (of zero too: "-0" -> -0.0, as float())
+    empty = ln == 0
+    values[empty] = np.nan
+    slow = np.flatnonzero(~(ok | empty))
     return values, slow
 
 
@@ -448,8 +455,8 @@ def _read(src: _Source, header_check, want, strict, check, keep, progress, what,
     pool = ThreadPoolExecutor(workers) if workers > 1 and big else None
     queue: Deque = deque()
 
-    def submit(body: bytes, first: int):
-        args = (body + b"\n", first, ncol, header, names, cols, strict_set, text_cols, name)
+    def submit(body: bytes, first: int, nrows: int):
+        args = (body + b"\n", first, nrows, ncol, header, names, cols, strict_set, text_cols, name)
         return pool.submit(_parse_block, *args) if pool is not None else _parse_block(*args)
 
     def finish(item) -> None:
@@ -484,8 +491,9 @@ def _read(src: _Source, header_check, want, strict, check, keep, progress, what,
             body = block.rstrip()
             if body:
                 _check_utf8(body, name, line_no)
-                queue.append((submit(body, line_no), line_no, done_bytes - len(pending)))
-                line_no += body.count(b"\n") + 1
+                nrows = body.count(b"\n") + 1
+                queue.append((submit(body, line_no, nrows), line_no, done_bytes - len(pending)))
+                line_no += nrows
                 while len(queue) > (workers if pool is not None else 0):
                     finish(queue.popleft())
             if at_eof:
@@ -576,11 +584,10 @@ class _Store:
         return cols, groups
 
 
-def _parse_block(data: bytes, first_line: int, ncol: int, header: List[str], names: List[str], cols: List[int],
-                 strict: set, text_cols: set, name: str):
+def _parse_block(data: bytes, first_line: int, nrows: int, ncol: int, header: List[str], names: List[str],
+                 cols: List[int], strict: set, text_cols: set, name: str):
     """Parse a block of whole lines (ending with LF); returns ({name: (rows,) values}, rows, ends, data)."""
     b = np.frombuffer(data, dtype=np.uint8)
-    nrows = data.count(b"\n")
     sep = np.flatnonzero((b == 44) | (b == 10)).astype(np.int32)  # positions in a block: int32 halves the memory
     if len(sep) != nrows * ncol or not (b[sep[ncol - 1::ncol]] == 10).all():
         _row_by_row(data, first_line, ncol, header, name, strict)
@@ -636,7 +643,7 @@ def _parse_block(data: bytes, first_line: int, ncol: int, header: List[str], nam
                 raise CsvError(f"{name}:{first_line + r}: column '{c}': {raw!r} is not a number")
             text_cols.add(c)
     vals = vals.reshape(nrows, k)
-    return {c: vals[:, m].copy() for m, c in enumerate(names)}, nrows, ends, data
+    return {c: vals[:, m] for m, c in enumerate(names)}, nrows, ends, data  # views: the store copies them
 
 
 def _row_by_row(data: bytes, first_line: int, ncol: int, header: List[str], name: str, strict: set) -> None:
