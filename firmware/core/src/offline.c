@@ -192,9 +192,11 @@ static void sift_down(double *a, size_t i, size_t m)
     }
 }
 
-/* The centre of the densest half of a[0..m) (the midpoint of the shortest interval holding half the values,
- * Rousseeuw's LMS location): a reference that holds while up to half the recording is disturbed, where a median
- * drifts towards the disturbed values. Sorts a (heapsort: in place, O(m log m)). */
+/* The centre of the densest quarter of a[0..m) (the midpoint of the shortest interval holding a quarter of the
+ * values, a mode estimate after Rousseeuw's LMS location): a reference that holds while most of the recording is
+ * disturbed, as long as the clean values agree with each other, where a median drifts towards the disturbed values
+ * (an Inria phone trial disturbed most of the time: 9D 47 -> 10 deg with a quarter instead of a half). Sorts a
+ * (heapsort: in place, O(m log m)). */
 static double shorth(double *a, size_t m)
 {
     size_t i;
@@ -206,7 +208,7 @@ static double shorth(double *a, size_t m)
         a[i] = tmp;
         sift_down(a, 0, i);
     }
-    size_t h = m / 2 + 1, best = 0;
+    size_t h = m / 4 + 1, best = 0;
     if (h > m) h = m;
     for (i = 0; i + h <= m; i++)
         if (a[i + h - 1] - a[i] < a[best + h - 1] - a[best]) best = i;
@@ -272,7 +274,7 @@ static void heading_in_hindsight(size_t n, const double *t, const double *mag, d
 {
     size_t k, m = 0;
     if (!mag) return;
-    /* reference norm and dip: the densest half of the recording's values */
+    /* reference norm and dip: the densest quarter of the recording's values */
     for (k = 0; k < n; k++) {
         double p[3];
         mag_row(mag + 3 * k, p);

@@ -18,18 +18,18 @@
  *     proportion the two estimates' variances give (w = var_f / (var_f + var_b): the more certain one dominates),
  *     with orient_quat_pow (interp.h). The reported standard deviations are joined with the same
  *     weights (the passes share the samples, so their errors are taken as fully correlated), clamped to pi; the
- *     bias is joined with the inclination weight. A row
- *     where only one pass is initialized takes that pass. This is the 6D result.
+ *     bias is joined with the inclination weight. A row where only one pass is initialized takes that pass. This
+ *     is the 6D result.
  *  5. 9D: the heading from every clean magnetometer sample. The forward pass's heading on the joined inclination
  *     drifts by u . (b - b_hat) (u: the body's up, b_hat: that pass's bias estimate, b: the true bias), so its
  *     correction is d(t) = d0 - U(t) . b + V(t) with U the integral of u and V that of u . b_hat. Field samples
  *     within 6 % of the recording's reference norm and 4 deg of its reference dip (each the centre of the densest
- *     half of the recording's values, so a field disturbed half the time does not move it) each imply d at their
- *     time; (d0, b) are fitted by iteratively reweighted least squares (Tukey weights: a heading pull inconsistent
- *     with the gyro is left out), and the fit's residuals are smoothed zero-phase (5 s) for what a constant bias
- *     does not explain. Through a disturbance the heading follows the gyro with the fitted bias. The heading std
- *     is the spread of the clean samples' headings about the smoothed curve near the row (the global robust scale
- *     where the field is sparse), plus the fit's own uncertainty.
+ *     quarter of the recording's values, so a field disturbed most of the time does not move it) each imply d at
+ *     their time; (d0, b) are fitted by iteratively reweighted least squares (Tukey weights: a heading pull
+ *     inconsistent with the gyro is left out), and the fit's residuals are smoothed zero-phase (5 s) for what a
+ *     constant bias does not explain. Through a disturbance the heading follows the gyro with the fitted bias. The
+ *     heading std is the spread of the clean samples' headings about the smoothed curve near the row (the global
+ *     robust scale where the field is sparse), plus the fit's own uncertainty.
  * Flags: the forward pass's ORIENT_AHRS_GAP and ORIENT_AHRS_BAD_INPUT (they describe the input row), OR-ed with
  * the state flags (initialized, rest, rejections) of both passes; in 9D MAG_USED on every row once the heading
  * comes from the field, MAG_REJECTED on the field samples the heading fit left out.
