@@ -95,6 +95,8 @@ _K1, _K2, _K3 = np.uint64(2561), np.uint64(6553601), np.uint64(42949672960001)
 _S8, _S16, _S32, _S56 = np.uint64(8), np.uint64(16), np.uint64(32), np.uint64(56)
 _E8 = np.uint64(10 ** 8)
 PAD = 16  # bytes of padding before and after a chunk, so 16-byte gathers never leave the buffer
+_PADDING = bytes(PAD)
+_NL_PADDING = b"\n" + bytes(PAD)
 
 
 def _eight_digits_masked(w: np.ndarray) -> np.ndarray:
@@ -279,7 +281,7 @@ class Chunk:
     def raw(self, row: int, col: int) -> str:
         """The text of field ``col`` (header index) on ``row``, blanks stripped (for messages)."""
         e = self._ends
-        start = 0 if (row == 0 and col == 0) else int(e[row, col - 1] + 1 if col else e[row - 1, -1] + 1)
+        start = PAD if (row == 0 and col == 0) else int(e[row, col - 1] + 1 if col else e[row - 1, -1] + 1)
         return self._data[start:int(e[row, col])].decode("utf-8", "replace").strip()
 
 
@@ -456,7 +458,8 @@ def _read(src: _Source, header_check, want, strict, check, keep, progress, what,
     queue: Deque = deque()
 
     def submit(body: bytes, first: int, nrows: int):
-        args = (body + b"\n", first, nrows, ncol, header, names, cols, strict_set, text_cols, name)
+        args = (b"".join((_PADDING, body, _NL_PADDING)), first, nrows, ncol, header, names, cols, strict_set,
+                text_cols, name)
         return pool.submit(_parse_block, *args) if pool is not None else _parse_block(*args)
 
     def finish(item) -> None:
@@ -586,16 +589,15 @@ class _Store:
 
 def _parse_block(data: bytes, first_line: int, nrows: int, ncol: int, header: List[str], names: List[str],
                  cols: List[int], strict: set, text_cols: set, name: str):
-    """Parse a block of whole lines (ending with LF); returns ({name: (rows,) values}, rows, ends, data)."""
-    b = np.frombuffer(data, dtype=np.uint8)
-    sep = np.flatnonzero((b == 44) | (b == 10)).astype(np.int32)  # positions in a block: int32 halves the memory
-    if len(sep) != nrows * ncol or not (b[sep[ncol - 1::ncol]] == 10).all():
-        _row_by_row(data, first_line, ncol, header, name, strict)
+    """Parse a block of whole lines (each ending with LF) between PAD zero bytes on either side; returns
+    ({name: (rows,) values}, rows, ends, data), positions counted in the padded data."""
+    buf = np.frombuffer(data, dtype=np.uint8)
+    sep = np.flatnonzero((buf == 44) | (buf == 10)).astype(np.int32)  # in a block: int32 halves the memory
+    if len(sep) != nrows * ncol or not (buf[sep[ncol - 1::ncol]] == 10).all():
+        _row_by_row(data[PAD:-PAD], first_line, ncol, header, name, strict)
         raise CsvError(f"{name}:{first_line}: malformed rows")  # not reached: the row pass names the line
     ends = sep.reshape(nrows, ncol)
     del sep
-    buf = np.zeros(len(data) + 2 * PAD, dtype=np.uint8)
-    buf[PAD:PAD + len(data)] = b
     k = len(cols)
     if k == 0:
         return {}, nrows, ends, data
@@ -603,12 +605,12 @@ def _parse_block(data: bytes, first_line: int, nrows: int, ncol: int, header: Li
     s = np.empty_like(e)
     for m, j in enumerate(cols):
         if j == 0:
-            s[0, m] = 0
+            s[0, m] = PAD
             s[1:, m] = ends[:-1, -1] + 1
         else:
             s[:, m] = ends[:, j - 1] + 1
     lengths = (e - s).ravel()
-    starts = s.ravel() + PAD
+    starts = s.ravel()
     del s, e
     vals = np.empty(len(starts))
     slows = []
@@ -627,7 +629,7 @@ def _parse_block(data: bytes, first_line: int, nrows: int, ncol: int, header: Li
     if len(slow):
         bad: List[int] = []
         for f in slow.tolist():
-            st = int(starts[f]) - PAD
+            st = int(starts[f])
             v = _float_or_none(data[st:st + int(lengths[f])].decode("utf-8", "replace"))
             if v is None:
                 bad.append(f)
@@ -638,7 +640,7 @@ def _parse_block(data: bytes, first_line: int, nrows: int, ncol: int, header: Li
             c = names[f % k]
             if c in strict:
                 r = f // k
-                st = int(starts[f]) - PAD
+                st = int(starts[f])
                 raw = data[st:st + int(lengths[f])].decode("utf-8", "replace").strip()
                 raise CsvError(f"{name}:{first_line + r}: column '{c}': {raw!r} is not a number")
             text_cols.add(c)
