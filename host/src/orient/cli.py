@@ -57,6 +57,9 @@ def _bus_arg(p: argparse.ArgumentParser) -> None:
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="orient", description="Orient host tool: read, log, plot and evaluate "
                                  "orientation from an Orient board; bring up an I2C IMU.")
+    import orient
+
+    ap.add_argument("--version", action="version", version=f"orient {orient.__version__}")
     sub = ap.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
 
@@ -235,6 +238,13 @@ def main(argv: Optional[List[str]] = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return _run(args)
+    except ModuleNotFoundError as e:
+        if (e.name or "").split(".")[0] != "matplotlib":
+            raise
+        from orient import missing_plot_extra
+
+        print(missing_plot_extra(f"orient {args.command}"), file=sys.stderr)
+        return 2
     except BrokenPipeError:
         # stdout closed early (orient listen | head): not an error; keep Python from complaining at exit.
         try:

@@ -11,4 +11,29 @@ Modules: ``motion`` (scenarios with closed-form truth and body rate), ``sensor``
 Rotation maths come from the host's numpy twin of the firmware core, ``orient.rotation``; traces are read and
 written by ``orient.trace`` (the one implementation of the trace format).
 """
-__version__ = "0.1.0"
+from typing import Any
+
+DISTRIBUTION = "orient-imusim"  # the name pip knows this package by (`imusim` on the package index is another project)
+
+
+def _version() -> str:
+    """The repository's VERSION file in a source checkout (always current there), else the installed metadata."""
+    from pathlib import Path
+
+    f = Path(__file__).resolve().parents[3] / "VERSION"
+    if f.is_file() and (f.parent / "sim" / "pyproject.toml").is_file():
+        return f.read_text(encoding="utf-8").strip()
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version(DISTRIBUTION)
+    except PackageNotFoundError:
+        return "0+unknown"
+
+
+def __getattr__(name: str) -> Any:
+    if name == "__version__":
+        v = _version()
+        globals()["__version__"] = v
+        return v
+    raise AttributeError(f"module 'imusim' has no attribute {name!r}")

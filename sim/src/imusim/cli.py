@@ -162,6 +162,9 @@ def build_parser() -> argparse.ArgumentParser:
                                 "dataset importers and Allan-deviation tools. 'imusim COMMAND --help' for each.",
                                 epilog=lists,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    import imusim
+
+    p.add_argument("--version", action="version", version=f"imusim {imusim.__version__}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
 
@@ -249,6 +252,12 @@ def main(argv: Optional[List[str]] = None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args.func(args))
+    except ModuleNotFoundError as e:
+        if (e.name or "").split(".")[0] != "matplotlib":
+            raise
+        print(f"imusim {args.command}: plotting needs matplotlib, which is not installed; it is the optional "
+              "'plot' extra: pip install 'orient-imusim[plot]' (or pip install matplotlib)", file=sys.stderr)
+        return 2
     except (CliError, TraceError, DatasetError) as e:
         print(f"imusim: {e}", file=sys.stderr)
         return 2
