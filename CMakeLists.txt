@@ -66,6 +66,9 @@ function(orient_library name)
   endif()
   if(_ol_UNPARSED_ARGUMENTS)
     add_library(${name} ${kind} ${_ol_UNPARSED_ARGUMENTS})
+    # A shared build's soname: 0.x releases may change the ABI with the minor version (liborient_core.so.0.1).
+    set_target_properties(${name} PROPERTIES VERSION ${PROJECT_VERSION}
+                          SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
   else()
     add_library(${name} INTERFACE)
   endif()

@@ -9,8 +9,8 @@
 #   firmware/mcu/m4f_main.c (the 9D estimator) with a minimal startup (firmware/mcu/m4f_startup.c, m4f.ld,
 #   --specs=nosys.specs) and print the flash/RAM size (linking without any OS layer proves the core needs none);
 #   then RUN on qemu-system-arm -M mps2-an386 (a Cortex-M4F; tests/mcu/, semihosting for files and output):
-#   the C tests of the core, protocol and drivers (tests/c/test_{rotation,ahrs,longrun,protocol,command,simdev,
-#   drivers}.c), and the 9D estimator over recorded traces (../shared/datasets/inria, or $ORIENT_M4F_TRACES;
+#   every C test of the core, protocol and drivers (tests/c/test_*.c but the hosted test_trace, test_linux_port,
+#   test_fuzz_corpus), and the 9D estimator over recorded traces (../shared/datasets/inria, or $ORIENT_M4F_TRACES;
 #   skipped with a message when absent), compared row by row with the same program built for the host.
 #   Fails when a test fails on the MCU or the MCU's quaternions differ from the host's by more than 1e-5 rad.
 # Build folders: build-<triple>/, build-m4f/ (ignored by git). Parallelism: $JOBS (default 2).
@@ -97,28 +97,39 @@ m4f() {
   os=$(arm-none-eabi-nm "$dir/m4f.elf" | grep -E " (_write|_read|_sbrk|_open|_close|malloc|printf)$" | awk '{print $3}' | tr '\n' ' ')
   echo "   OS/libc I/O symbols linked: ${os:-none}"
 
-  # 3. The unit tests of the core, protocol and drivers, run on the emulated MCU (tests/mcu/README.md).
+  # 3. The C tests of the core, protocol and drivers, run on the emulated MCU (firmware/mcu/README.md): every
+  #    tests/c/test_*.c except the hosted ones (HOSTED below: they test the Linux port or use POSIX files/dirs).
   echo "== m4f: C tests on qemu-system-arm -M mps2-an386 (Cortex-M4F), files and output through semihosting"
   local qemu=(qemu-system-arm -M mps2-an386 -nographic -monitor none -serial none)
   local hs=(tests/mcu/semihost_startup.c -Wl,-T,tests/mcu/mps2_an386.ld --specs=rdimon.specs -Wl,--gc-sections)
   local tinc=("${inc[@]}" -Itests/c -Ifirmware/drivers -Isim/devices -Ifirmware/app)
-  # name | extra compile flags | extra sources | program arguments
-  local tests=("test_rotation|-DORIENT_TEST_INTEGRATE_STEPS=300000||"
-               "test_ahrs|||"
-               "test_longrun|||30000"
-               "test_protocol|||"
-               "test_command|||"
-               "test_simdev||sim/devices/*.c|"
-               "test_drivers||sim/devices/*.c|")
-  local t name def extra args log semi a n_ok=0
-  for t in "${tests[@]}"; do
-    IFS='|' read -r name def extra args <<<"$t"
+  local hosted=" test_trace test_linux_port test_fuzz_corpus " # trace reader (POSIX), Linux port, dirent
+  # The simulated IMUs (sim/devices, portable C) for the driver tests, as one archive.
+  mkdir -p "$dir/sim"
+  local f objs=()
+  for f in sim/devices/*.c; do
+    $cc "${cflags[@]}" -Wno-format "${tinc[@]}" -c "$f" -o "$dir/sim/$(basename "$f" .c).o"
+    objs+=("$dir/sim/$(basename "$f" .c).o")
+  done
+  rm -f "$dir/libsim.a"
+  arm-none-eabi-ar rcs "$dir/libsim.a" "${objs[@]}"
+  local src name def args log semi a n_ok=0 tests=()
+  for src in tests/c/test_*.c; do
+    name=$(basename "$src" .c)
+    [[ "$hosted" == *" $name "* ]] || tests+=("$name")
+  done
+  for name in "${tests[@]}"; do
     log="$dir/$name.log"
-    # shellcheck disable=SC2086
+    def="" args=""
+    case $name in
+      test_rotation) def=-DORIENT_TEST_INTEGRATE_STEPS=300000 ;; # 1e7 strapdown steps in the host build
+      test_longrun) args=30000 ;;                                 # 1e6 updates in the host build
+    esac
     # -Wno-format: the tests print uint32_t with %u / %x, and newlib's uint32_t is unsigned long (the same 32 bits
     # on this target, so the output is right; the host and qemu-user builds check the formats with -Werror).
-    if ! $cc "${cflags[@]}" -Wno-format "${tinc[@]}" $def -DORIENT_SOURCE_DIR='"."' "${hs[@]}" "tests/c/$name.c" $extra \
-         "${libs[@]}" -lm -o "$dir/$name.elf" >"$log" 2>&1; then
+    # shellcheck disable=SC2086
+    if ! $cc "${cflags[@]}" -Wno-format "${tinc[@]}" $def -DORIENT_SOURCE_DIR='"."' "${hs[@]}" "tests/c/$name.c" \
+         "$dir/libsim.a" "${libs[@]}" -lm -o "$dir/$name.elf" >"$log" 2>&1; then
       echo "!! m4f: $name did not build:" >&2; grep -E "error" "$log" | head -10 >&2; rc=1; continue
     fi
     semi="enable=on,target=native,arg=$name"
@@ -128,7 +139,7 @@ m4f() {
     local summary
     summary=$(grep -E "^$name: [0-9]+ checks, [0-9]+ failed" "$log" | tail -1)
     if [ $st -eq 0 ] && [[ "$summary" == *" 0 failed" ]]; then
-      printf '   %-14s %s  (%ds, image text %s bytes)\n' "$name" "${summary#*: }" $((SECONDS - t0)) \
+      printf '   %-18s %s  (%ds, image text %s bytes)\n' "$name" "${summary#*: }" $((SECONDS - t0)) \
              "$(arm-none-eabi-size "$dir/$name.elf" | awk 'NR == 2 {print $1}')"
       n_ok=$((n_ok + 1))
     else

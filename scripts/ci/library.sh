@@ -7,7 +7,8 @@
 #  3. the same consumer with add_subdirectory(orient) at both precisions (ORIENT_DOUBLE OFF / ON), run: the
 #     consumer fails if its sizeof(orient_real) differs from the library's, or if Orient builds tests there;
 #  4. pkg-config --cflags --libs orient builds and runs it too, also after the prefix was moved (relocatable);
-#     a build that overrides the precision must be caught by the consumer's check (exit 3);
+#     a build that overrides the precision must be caught by the consumer's check (exit 3); and a shared-library
+#     build (BUILD_SHARED_LIBS=ON, install --component dev) consumed through find_package;
 #  5. the PlatformIO / Arduino / Zephyr manifests are well-formed (scripts/ci/check_manifests.py), and the Zephyr
 #     module's CMakeLists.txt builds and links an application at both precisions through tests/zephyr_standin/
 #     (plain-CMake stand-ins of Zephyr's zephyr_library_* functions: no Zephyr SDK here);
@@ -100,6 +101,18 @@ rc=$?
 set -e
 [ $rc -eq 3 ] || { cat "$tmp/mismatch.out" >&2; fail "a precision mismatch was not detected (exit $rc, expected 3)"; }
 echo "   precision mismatch detected: $(grep mismatch "$tmp/mismatch.out")"
+
+echo "== consumer: shared libraries (BUILD_SHARED_LIBS=ON), installed with --component dev, find_package"
+run_log "$tmp/shared.configure.log" cmake -S . -B "$tmp/build-shared" -G Ninja -DCMAKE_BUILD_TYPE=Release \
+  -DBUILD_SHARED_LIBS=ON -DORIENT_BUILD_TESTS=OFF -DORIENT_BUILD_BENCH=OFF -DORIENT_BUILD_LINUX=OFF \
+  -DCMAKE_INSTALL_PREFIX="$tmp/prefix-shared"
+run_log "$tmp/shared.build.log" cmake --build "$tmp/build-shared" -j "$jobs"
+run_log "$tmp/shared.install.log" cmake --install "$tmp/build-shared" --component dev
+[ ! -e "$tmp/prefix-shared/bin/orientd" ] || fail "--component dev installed orientd"
+consumer shared -DCMAKE_PREFIX_PATH="$tmp/prefix-shared"
+ldd "$tmp/shared/consumer" | grep -q "liborient_core.so.0.1 => $tmp/prefix-shared/" \
+  || fail "the shared consumer does not load liborient_core.so.0.1 from the prefix"
+echo "   loads $(ldd "$tmp/shared/consumer" | grep -o 'liborient_[a-z]*\.so\.[0-9.]*' | sort -u | tr '\n' ' ')"
 
 echo "== manifests: PlatformIO library.json, Arduino library.properties, Zephyr module"
 python3 scripts/ci/check_manifests.py
