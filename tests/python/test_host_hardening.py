@@ -218,6 +218,33 @@ def test_another_program_holding_the_port_is_named(capsys):
         pty.close()
 
 
+def test_killed_logger_leaves_no_reader_holding_the_port(tmp_path, capsys):
+    """orient log reads a port through a child process (orient.log.ForkReader): SIGKILL of the logger must not
+    leave that child holding the port (and its lock)."""
+    pty = _Pty()
+    out = tmp_path / "k.csv"
+    lg = subprocess.Popen([PY, "-m", "orient.cli", "log", "--port", pty.path, "-o", str(out), "-q"],
+                          stderr=subprocess.DEVNULL)
+    try:
+        _wait_until(lambda: Path(str(out) + ".part").exists(), "the logger to open the port")
+        os.write(pty.master, _stream(20))
+        _wait_until(lambda: _rows_on_disk(Path(str(out) + ".part")) >= 19, "the logger's rows")
+        lg.kill()
+        lg.wait(10)
+        deadline = time.monotonic() + 10
+        while True:
+            os.write(pty.master, _stream(5))
+            rc = main(["listen", "--port", pty.path, "--count", "2"])
+            if rc != 6 or time.monotonic() > deadline:
+                break
+            time.sleep(0.2)
+        assert rc == 0, capsys.readouterr().err
+    finally:
+        if lg.poll() is None:
+            lg.kill()
+        pty.close()
+
+
 def test_listen_cut_short_and_complete(tmp_path, capsys):
     cap = tmp_path / "c.bin"
     cap.write_bytes(_stream(50))

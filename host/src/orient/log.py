@@ -38,6 +38,10 @@ stream, pulled cable / closed pty, Ctrl-C or SIGTERM) the file is renamed to FIL
 overwrites it) and must not be a directory; both are checked before the port is opened. A full disk stops the log
 with a clear message, keeps every complete row written so far and still renames.
 
+Reading: a serial device is copied by a child process into a 1 MiB pipe (:class:`ForkReader`, Linux), elsewhere
+by a thread (:class:`Reader`), so that decoding never keeps the port waiting; bytes are decoded in batches of at
+most 50 ms with the vectorized decoder.
+
 Every row goes through :meth:`Logger.output`, which hands a :class:`RowBlock` to each sink: the CSV
 :class:`LogWriter` first, then any sink passed to :func:`run_log` (an object with ``write(block)`` and
 ``close()``).
@@ -554,6 +558,184 @@ class Reader:
         self.thread.join(timeout=2.0)
 
 
+class ForkReader:
+    """Reads a device node in a child process that copies it into a pipe of up to 1 MiB (about a second of 8 kHz
+    full frames): the port is served within microseconds whatever this process does (decoding, writing, waiting
+    for the interpreter lock), and a pause of this process is absorbed by the pipe instead of overflowing the
+    port's few tens of kilobytes. Linux only (fork, F_SETPIPE_SZ); the same interface as :class:`Reader`.
+
+    The child does nothing but select/read/write; it ends with the port (exit 10 end of file, 11 hang-up, 12 read
+    error) or when this process goes away (its pipe breaks, or the parent changes)."""
+
+    PIPE_BYTES = 1 << 20
+    ENDS = {10: "the port went away (end of file on the device)",
+            11: "the port went away (hang-up: device unplugged or closed)", 12: "read failed"}
+
+    def __init__(self, link: Link):
+        import fcntl
+
+        self.link = link
+        fd = link.fd
+        r, w = os.pipe()
+        try:
+            fcntl.fcntl(w, getattr(fcntl, "F_SETPIPE_SZ", 1031), self.PIPE_BYTES)
+        except OSError:
+            pass  # a smaller pipe (its default 64 KiB) still beats the port's buffer
+        parent = os.getpid()
+        pid = os.fork()
+        if pid == 0:  # the child: copy until the port or the parent goes away
+            code = 1
+            try:
+                # Only the port and the pipe: another end of the port held here (a pty master in a test, a
+                # file) must not stay open in the child, or the port would never hang up.
+                keep = {0, 1, 2, fd, w}
+                try:
+                    fds = [int(x) for x in os.listdir("/proc/self/fd")]
+                except OSError:
+                    fds = list(range(3, 1024))
+                for k in fds:
+                    if k not in keep:
+                        try:
+                            os.close(k)
+                        except OSError:
+                            pass
+                try:
+                    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
+                    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+                except ValueError:
+                    pass  # (forked from a thread that Python does not take as the main one)
+                code = _copy_port(fd, w, parent)
+            finally:
+                os._exit(code)
+        os.close(w)
+        self.pid = pid
+        self.r = r
+        self.chunks: List[bytes] = []
+        self.end: Optional[BaseException] = None
+        self.done = False
+
+    def _reap(self, block: bool) -> None:
+        if self.done:
+            return
+        try:
+            pid, status = os.waitpid(self.pid, 0 if block else os.WNOHANG)
+        except ChildProcessError:
+            pid, status = self.pid, 0
+        if pid == 0:
+            return
+        self.done = True
+        code = os.waitstatus_to_exitcode(status)
+        why = self.ENDS.get(code, f"the port reader ended ({code})")
+        self.end = EndOfStream(f"{self.link.name}: {why}")
+
+    def _read_pipe(self, timeout: float) -> bytes:
+        import select
+
+        r, _, _ = select.select([self.r], [], [], timeout)
+        if not r:
+            return b""
+        data = os.read(self.r, 4 << 20)
+        if not data:
+            self._reap(block=True)
+            if self.end is None:
+                self.end = EndOfStream(f"{self.link.name}: the port reader ended")
+            raise self.end
+        return data
+
+    def take(self, timeout: float) -> bytes:
+        """What the pipe brings within `timeout` s (returns early at DECODE_BYTES): batches, as Reader.take."""
+        if self.chunks:
+            data = b"".join(self.chunks)
+            self.chunks.clear()
+            return data
+        if self.r < 0:
+            if self.end is not None:
+                raise self.end
+            return b""
+        got: List[bytes] = []
+        n = 0
+        deadline = time.monotonic() + timeout
+        try:
+            while n < DECODE_BYTES:
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    break
+                data = self._read_pipe(left)
+                got.append(data)
+                n += len(data)
+        except EndOfStream:
+            os.close(self.r)
+            self.r = -1
+            if not got:
+                raise
+        return b"".join(got)
+
+    def stop(self) -> None:
+        """End the child and keep what it had copied: the pipe is read to its end."""
+        if not self.done:
+            try:
+                os.kill(self.pid, signal.SIGTERM)
+            except ProcessLookupError:
+                pass
+        if self.r >= 0:
+            try:
+                while True:
+                    data = os.read(self.r, 4 << 20)
+                    if not data:
+                        break
+                    self.chunks.append(data)
+            except OSError:
+                pass
+            os.close(self.r)
+            self.r = -1
+        self._reap(block=True)
+        self.end = None  # stopped on purpose: not an end of stream
+
+
+def _copy_port(fd: int, w: int, parent: int) -> int:
+    """The ForkReader child's loop: port -> pipe."""
+    import select
+
+    while True:
+        try:
+            r, _, _ = select.select([fd], [], [], 0.5)
+        except (InterruptedError, KeyboardInterrupt):
+            continue
+        except OSError:
+            return 12
+        if os.getppid() != parent:
+            return 0
+        if not r:
+            continue
+        try:
+            data = os.read(fd, 1 << 16)
+        except BlockingIOError:
+            continue
+        except OSError as e:
+            return 11 if e.errno == errno.EIO else 12
+        if not data:
+            return 10
+        got = len(data)
+        try:
+            while data:
+                data = data[os.write(w, data):]
+        except OSError:  # the parent went away (EPIPE)
+            return 0
+        if got < READ_GATHER_BYTES:
+            time.sleep(READ_GATHER_S)  # a trickle: fewer, larger reads (the port holds far more than this)
+
+
+def _reader_for(link: Link):
+    """A ForkReader for a device node on Linux, else the thread Reader."""
+    if isinstance(getattr(link, "fd", None), int) and link.kind == "port" and sys.platform.startswith("linux") \
+            and hasattr(os, "fork") and os.environ.get("ORIENT_LOG_READER") != "thread":
+        try:
+            return ForkReader(link)
+        except OSError:
+            pass
+    return Reader(link)
+
+
 def run_log(link: Link, path: str, duration: Optional[float] = None, count: Optional[int] = None,
             status_every: float = 1.0, quiet: bool = False, force: bool = False, on_restart: str = "continue",
             sinks: Sequence = (), writer_class=None) -> int:
@@ -602,7 +784,7 @@ def run_log(link: Link, path: str, duration: Optional[float] = None, count: Opti
         old_term = None
     old_switch = sys.getswitchinterval()
     sys.setswitchinterval(min(old_switch, 0.001))  # the reader thread gets the GIL back within 1 ms
-    reader = Reader(link)
+    reader = _reader_for(link)
     try:
         while True:
             now = time.monotonic()
