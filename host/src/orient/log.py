@@ -582,7 +582,13 @@ class ForkReader:
         except OSError:
             pass  # a smaller pipe (its default 64 KiB) still beats the port's buffer
         parent = os.getpid()
-        pid = os.fork()
+        import warnings
+
+        with warnings.catch_warnings():
+            # Python 3.12+ warns about fork in a process with threads (tests run the logger in one): the child
+            # only selects, reads and writes file descriptors, and glibc's fork resets the allocator's locks.
+            warnings.simplefilter("ignore", DeprecationWarning)
+            pid = os.fork()
         if pid == 0:  # the child: copy until the port or the parent goes away
             code = 1
             try:
