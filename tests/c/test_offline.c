@@ -2,7 +2,7 @@
 /*
  * test_offline.c - the offline (forward-backward) estimate (orient/offline.h): it beats the online estimate on a
  * simulated recording with a gyro bias and a moving start, in 9D and 6D; a field disturbance of 30 % for 10 s does
- * not turn its heading; a 25 Hz magnetometer and a gap are handled; the output is finite, unit and
+ * not turn its heading; a 25 Hz magnetometer, a constant hard iron and a gap are handled; the output is finite, unit and
  * deterministic; bad arguments are refused without touching the outputs.
  */
 #include <math.h>
@@ -242,6 +242,22 @@ static void test_field_disturbance_and_slow_magnetometer(void)
     drop(&r);
 }
 
+static void test_hard_iron(void)
+{
+    /* a magnet fixed to the board for the whole recording: a constant 15 uT offset in the body frame */
+    const double bias[3] = {0.5 * DEGR, -0.3 * DEGR, 0.4 * DEGR}, hi[3] = {12.0, -6.0, 6.0};
+    rec r = make(100, 90, bias, 2, 0, 0);
+    for (size_t k = 0; k < r.n; k++)
+        for (size_t j = 0; j < 3; j++) r.mag[3 * k + j] += hi[j]; /* NaN rows stay NaN */
+    out off = alloc_out(r.n);
+    CHECK(offline(&r, ORIENT_MODE_9D, &off) == ORIENT_OK);
+    double h = rms(&r, &off, 1, 0, 90);
+    printf("9D heading RMS with a 15 uT hard iron: %.2f deg\n", h);
+    CHECK_MSG(h < 2.0, "heading %.2f deg with a constant hard iron", h);
+    free_out(&off);
+    drop(&r);
+}
+
 static void test_gap(void)
 {
     const double bias[3] = {0.5 * DEGR, 0.2 * DEGR, -0.4 * DEGR};
@@ -313,6 +329,7 @@ int main(void)
 {
     test_beats_online_with_bias();
     test_field_disturbance_and_slow_magnetometer();
+    test_hard_iron();
     test_gap();
     test_deterministic();
     test_bad_arguments();

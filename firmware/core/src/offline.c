@@ -135,9 +135,9 @@ static dq carrier(const double *qf, const double *qj)
 
 /* A field sample at the estimator's precision (orient_real), as every pass sees it: so a caller with doubles
  * (the Python API) and one whose reader stores orient_real (orientd --replay) get the same result. */
-static void mag_row(const double *in, double out[3])
+static void mag_row(const double *in, const double hi[3], double out[3])
 {
-    for (size_t j = 0; j < 3; j++) out[j] = (double)(orient_real)in[j];
+    for (size_t j = 0; j < 3; j++) out[j] = (double)(orient_real)in[j] - hi[j];
 }
 
 static double wrap_pi(double a)
@@ -259,9 +259,71 @@ static int solve4(double A[4][4], double b[4], double x[4])
 #define HF_TUKEY 4.685          /* Tukey biweight cut-off, in robust standard deviations */
 #define HF_MIN_SCALE (0.5 * PI_D / 180.0)
 
+/* A field offset fixed to the body (a magnet on the board: hard iron) in hindsight: the sphere |m - h| = R fitted to
+ * every field sample (linear least squares |m|^2 = 2 m . h + c, then Tukey-reweighted on |m - h| - R). Used only
+ * where it clearly explains the recording: |h| at least 5 % of R and the robust spread of |m - h| below half that
+ * of |m| (a calibrated magnetometer gives h ~ 0, a field disturbed from outside no such collapse); else h = 0. */
+static void hard_iron_in_hindsight(size_t n, const double *mag, double *ws, double hi[3])
+{
+    static const double zero[3] = {0.0, 0.0, 0.0};
+    double h[4] = {0, 0, 0, 0}, R = 0.0, scale = 0.0;
+    size_t k, m;
+    for (int it = 0; it < 4; it++) {
+        double A[4][4] = {{0}}, bv[4] = {0};
+        size_t used = 0;
+        for (k = 0; k < n; k++) {
+            double p[3];
+            mag_row(mag + 3 * k, zero, p);
+            if (isnan(p[0]) || isnan(p[1]) || isnan(p[2])) continue;
+            double w = 1.0;
+            if (it > 0) {
+                double d[3] = {p[0] - h[0], p[1] - h[1], p[2] - h[2]};
+                double u = (sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) - R) / (HF_TUKEY * scale);
+                w = fabs(u) < 1.0 ? (1.0 - u * u) * (1.0 - u * u) : 0.0;
+            }
+            if (!(w > 0.0)) continue;
+            double phi[4] = {2 * p[0], 2 * p[1], 2 * p[2], 1.0}, y = p[0] * p[0] + p[1] * p[1] + p[2] * p[2];
+            for (int i = 0; i < 4; i++) {
+                for (int j = 0; j < 4; j++) A[i][j] += w * phi[i] * phi[j];
+                bv[i] += w * phi[i] * y;
+            }
+            used++;
+        }
+        if (used < 20 || solve4(A, bv, h) != 0) return;
+        double r2 = h[3] + h[0] * h[0] + h[1] * h[1] + h[2] * h[2];
+        if (!(r2 > 0)) return;
+        R = sqrt(r2);
+        m = 0;
+        for (k = 0; k < n; k++) {
+            double p[3];
+            mag_row(mag + 3 * k, zero, p);
+            if (isnan(p[0]) || isnan(p[1]) || isnan(p[2])) continue;
+            double d[3] = {p[0] - h[0], p[1] - h[1], p[2] - h[2]};
+            ws[m++] = fabs(sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) - R);
+        }
+        scale = fmax(1.4826 * median(ws, m), 1e-3 * R);
+    }
+    /* the spread of |m| without the offset, for the comparison */
+    m = 0;
+    for (k = 0; k < n; k++) {
+        double p[3];
+        mag_row(mag + 3 * k, zero, p);
+        if (isnan(p[0]) || isnan(p[1]) || isnan(p[2])) continue;
+        ws[m++] = sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
+    }
+    double med = median(ws, m);
+    for (k = 0; k < m; k++) ws[k] = fabs(ws[k] - med);
+    double spread0 = 1.4826 * median(ws, m), hn = sqrt(h[0] * h[0] + h[1] * h[1] + h[2] * h[2]);
+    if (hn >= 0.05 * R && scale < 0.5 * spread0) {
+        hi[0] = h[0];
+        hi[1] = h[1];
+        hi[2] = h[2];
+    }
+}
+
 static void heading_segment(size_t n, const double *t, const double *mag, double *quat, double *bias, double *stdv,
                             uint32_t *flags, const double *wq, const double *wU, const double *wV, double *ws,
-                            double ref_norm, double ref_dip);
+                            double ref_norm, double ref_dip, const double hi[3]);
 
 /* Heading from every clean magnetometer sample, in hindsight, on top of the joined 6D estimate in quat[] (and its
  * forward pass in wq[]). The carrier (the forward heading on the joined inclination) drifts in heading by
@@ -274,10 +336,12 @@ static void heading_in_hindsight(size_t n, const double *t, const double *mag, d
 {
     size_t k, m = 0;
     if (!mag) return;
+    double hi[3] = {0.0, 0.0, 0.0};
+    hard_iron_in_hindsight(n, mag, ws, hi);
     /* reference norm and dip: the densest quarter of the recording's values */
     for (k = 0; k < n; k++) {
         double p[3];
-        mag_row(mag + 3 * k, p);
+        mag_row(mag + 3 * k, hi, p);
         if (isnan(p[0]) || isnan(p[1]) || isnan(p[2])) continue;
         ws[m++] = sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
     }
@@ -287,7 +351,7 @@ static void heading_in_hindsight(size_t n, const double *t, const double *mag, d
     m = 0;
     for (k = 0; k < n; k++) {
         double p[3];
-        mag_row(mag + 3 * k, p);
+        mag_row(mag + 3 * k, hi, p);
         if (isnan(p[0]) || isnan(p[1]) || isnan(p[2])) continue;
         double mw[3], nm = sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
         if (!(nm > 0)) continue;
@@ -300,14 +364,14 @@ static void heading_in_hindsight(size_t n, const double *t, const double *mag, d
     for (k = 1; k <= n; k++) {
         if (k < n && !(flags[k] & ORIENT_AHRS_GAP)) continue;
         heading_segment(k - s0, t + s0, mag + 3 * s0, quat + 4 * s0, bias + 3 * s0, stdv + 2 * s0, flags + s0,
-                        wq + 4 * s0, wU + 3 * s0, wV + s0, ws, ref_norm, ref_dip);
+                        wq + 4 * s0, wU + 3 * s0, wV + s0, ws, ref_norm, ref_dip, hi);
         s0 = k;
     }
 }
 
 static void heading_segment(size_t n, const double *t, const double *mag, double *quat, double *bias, double *stdv,
                             uint32_t *flags, const double *wq, const double *wU, const double *wV, double *ws,
-                            double ref_norm, double ref_dip)
+                            double ref_norm, double ref_dip, const double hi[3])
 {
     size_t k;
     /* clean samples: within the gates (widened while too few pass); ws[k] = 1 for a clean row, 0 else */
@@ -317,7 +381,7 @@ static void heading_segment(size_t n, const double *t, const double *mag, double
         clean = 0;
         for (k = 0; k < n; k++) {
             double p[3];
-        mag_row(mag + 3 * k, p);
+        mag_row(mag + 3 * k, hi, p);
             ws[k] = 0.0;
             if (isnan(p[0]) || isnan(p[1]) || isnan(p[2])) continue;
             double mw[3], nm = sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
@@ -342,7 +406,7 @@ static void heading_segment(size_t n, const double *t, const double *mag, double
         double mw[3];
         dq c = carrier(wq + 4 * k, quat + 4 * k);
         double p[3];
-        mag_row(mag + 3 * k, p);
+        mag_row(mag + 3 * k, hi, p);
         dq_rotate(c, p, mw);
         double d = atan2(mw[0], mw[1]);
         if (have_prev) d = prev + wrap_pi(d - prev);

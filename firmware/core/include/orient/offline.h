@@ -30,6 +30,8 @@
  *     constant bias does not explain. Through a disturbance the heading follows the gyro with the fitted bias. The
  *     heading std is the spread of the clean samples' headings about the smoothed curve near the row (the global
  *     robust scale where the field is sparse), plus the fit's own uncertainty.
+ *     Before that, a field offset fixed to the body (hard iron) is taken out where a sphere fit to all the
+ *     recording's field samples clearly explains them (offset >= 5 % of the field, the norm's spread halved).
  * Flags: the forward pass's ORIENT_AHRS_GAP and ORIENT_AHRS_BAD_INPUT (they describe the input row), OR-ed with
  * the state flags (initialized, rest, rejections) of both passes; in 9D MAG_USED on every row once the heading
  * comes from the field, MAG_REJECTED on the field samples the heading fit left out.
