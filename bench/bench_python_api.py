@@ -55,14 +55,15 @@ def main() -> int:
     t, gyr, acc, mag = samples(a.samples)
     print(f"set-up: {a.samples} samples in {time.perf_counter() - t0:.1f} s")
     print(f"library: {library_path()}")
-    best = float("inf")
+    best = cpu = float("inf")
     for _ in range(a.repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         q = orient.estimate(t, gyr, acc, mag, mode=a.mode)
-        best = min(best, time.perf_counter() - t0)
+        best, cpu = min(best, time.perf_counter() - t0), min(cpu, time.process_time() - c0)
     assert q.shape == (a.samples, 4) and np.isfinite(q).all()
-    print(f"orient.estimate ({a.mode}): {a.samples} samples in {best:.3f} s (best of {a.repeat}) = "
-          f"{a.samples / best / 1e6:.2f} M samples/s")
+    print(f"orient.estimate ({a.mode}): {a.samples} samples in {best:.3f} s wall, {cpu:.3f} s CPU (best of "
+          f"{a.repeat}) = {a.samples / best / 1e6:.2f} M samples/s (load average {os.getloadavg()[0]:.1f} on "
+          f"{os.cpu_count()} CPUs)")
     orientd = Path(os.environ.get("ORIENT_BUILD_DIR", REPO / "build")) / "orientd"
     if a.no_replay or not orientd.exists():
         print("orientd --replay: not measured" + ("" if a.no_replay else f" ({orientd} not built)"))

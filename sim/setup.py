@@ -5,8 +5,8 @@
 - The simulator needs the host package of the same release: ``orient-imu>=V,<NEXT_MINOR`` (for 0.x,
   ``<0.(x+1)``; else ``<MAJOR+1``). Built from a source checkout (``pip install ./sim``), the requirement
   points at the checkout's own ``host`` directory instead (``orient-imu @ file:///.../host``: the same VERSION, so
-  the range holds), so a fresh venv gets both without a package index. Not for an editable build (see
-  build_backend/orient_sim_backend.py): ``pip install -e host -e sim`` resolves the bound to the editable host.
+  the range holds), so a fresh venv gets both without a package index. Not for an editable build or an sdist (see
+  build_backend/orient_sim_backend.py): ``pip install -e host -e sim`` resolves the range to the editable host.
 """
 import os
 import re
@@ -41,7 +41,7 @@ def host_requirements(version: str, here: Path) -> list:
     upper = f"0.{minor + 1}" if major == 0 else f"{major + 1}"
     host = here.parent / "host"
     in_checkout = (host / "pyproject.toml").is_file() and (host / "src" / "orient" / "__init__.py").is_file()
-    if in_checkout and not os.environ.get("ORIENT_SIM_EDITABLE"):  # set by build_backend/orient_sim_backend.py
+    if in_checkout and not os.environ.get("ORIENT_SIM_HOST_BY_VERSION"):  # set by build_backend/orient_sim_backend.py
         # pip takes a URL requirement or a version range for one name, not both; the checkout's host has this
         # same VERSION, so the range below holds
         return [f"orient-imu @ {host.as_uri()}"]
