@@ -245,6 +245,37 @@ def test_killed_logger_leaves_no_reader_holding_the_port(tmp_path, capsys):
         pty.close()
 
 
+@pytest.mark.parametrize("reader", ["fork", "thread"])
+def test_host_time_is_each_frames_arrival(tmp_path, monkeypatch, reader):
+    """host_time/host_mono are when the frame's bytes arrived (the read that brought them), not when a batch was
+    decoded: two bursts 0.4 s apart keep their own times, whichever reader copies the port."""
+    if reader == "thread":
+        monkeypatch.setenv("ORIENT_LOG_READER", "thread")
+    pty = _Pty()
+    out = tmp_path / "h.csv"
+    res = {}
+    th = threading.Thread(target=lambda: res.setdefault("rc", main(["log", "--port", pty.path, "-o", str(out), "-q",
+                                                                    "--count", "40"])), daemon=True)
+    th.start()
+    _wait_until(lambda: Path(str(out) + ".part").exists(), "the logger to open the port")
+    first = _stream(20, samples=False)  # 20 ORIENTATION frames and a STATUS: seq 0..20
+    second = _stream(20, t0_us=1_000_000 + 20 * 5000, seq=21, samples=False)
+    t1 = time.monotonic()
+    os.write(pty.master, first)
+    time.sleep(0.4)
+    t2 = time.monotonic()
+    os.write(pty.master, second)
+    th.join(20)
+    pty.close()
+    assert res.get("rc") == 0
+    c = _log_columns(out)
+    m = c["host_mono"]
+    assert len(m) == 40
+    assert np.all(np.abs(m[:20] - t1) < 0.2) and np.all(np.abs(m[20:] - t2) < 0.2), (m - t1).round(3)
+    assert m[20] - m[19] > 0.3
+    assert np.allclose(c["host_time"] - m, c["host_time"][0] - m[0], atol=0.05)
+
+
 def test_listen_cut_short_and_complete(tmp_path, capsys):
     cap = tmp_path / "c.bin"
     cap.write_bytes(_stream(50))

@@ -5,7 +5,8 @@ One row per device instant: an ORIENTATION and the SAMPLE of the same instant (s
 row. Columns (SI units, radians; empty where the device did not send the value):
 
     t               time, s: the device timestamp (timestamp_us / 1e6), continued across device restarts (below)
-    host_time       host receive time, s since the Unix epoch (when the batch of bytes holding the frame was read)
+    host_time       host receive time, s since the Unix epoch (when the read that brought the frame's last byte
+                    returned)
     seq             frame sequence number (of the ORIENTATION frame, else of the SAMPLE)
     qw,qx,qy,qz     the device's orientation estimate, body->world ENU, scalar first
     roll,pitch,yaw  Euler angles, rad, R = Rz(yaw) Ry(pitch) Rx(roll) (sent, or computed from q)
@@ -54,6 +55,7 @@ import datetime
 import errno
 import os
 import signal
+import struct
 import sys
 import time
 from dataclasses import dataclass
@@ -241,7 +243,8 @@ class Logger:
         self.err = err or sys.stderr
         self.pend_o = _empty(0, P.ORIENTATION_DTYPE)  # the last instant of a batch waits for its partner frame
         self.pend_s = _empty(0, P.SAMPLE_DTYPE)
-        self.pend_host = (0.0, 0.0)
+        self.pend_ot = np.zeros((0, 2))  # (wall, mono) arrival times of the held frames
+        self.pend_st = np.zeros((0, 2))
         self.newest: Optional[int] = None     # newest device t_us written in this segment
         self.newest_seq = 0
         self.newest_out: Optional[int] = None  # newest t (output, us) written
@@ -262,26 +265,34 @@ class Logger:
         self.limit = limit  # --count: rows after the first `limit` are not the log's
 
     # -- input ---------------------------------------------------------------------------------------------
-    def feed(self, res, host_time: float, host_mono: float) -> None:
-        """Take one BulkResult (orient.protocol.Decoder.feed_bulk) read at host_time / host_mono. Rows and STATUS
-        frames are taken in stream order (a STATUS may say the device restarted from there on)."""
+    def feed(self, res, host_time: float, host_mono: float, times=None) -> None:
+        """Take one BulkResult (orient.protocol.Decoder.feed_bulk) read at host_time / host_mono, or with
+        ``times = (orientation, samples, messages)``: (N, 2) arrays of each frame's arrival (time.time(),
+        time.monotonic()). Rows and STATUS frames are taken in stream order (a STATUS may say the device restarted
+        from there on)."""
+        o, oi, s, si = res.orientation, res.orientation_index, res.samples, res.samples_index
+        if times is None:
+            ot = np.tile((host_time, host_mono), (len(o), 1))
+            st = np.tile((host_time, host_mono), (len(s), 1))
+            mt = np.tile((host_time, host_mono), (len(res.messages), 1))
+        else:
+            ot, st, mt = times
         statuses = []
-        for m, ix in zip(res.messages, res.messages_index):
+        for k, (m, ix) in enumerate(zip(res.messages, res.messages_index)):
             if isinstance(m, Text):
                 print(f"device: {m.text}", file=self.err)
                 if L.announces_end(m.text):
                     self.end_announced = True
             elif isinstance(m, Status):
-                statuses.append((int(ix), m))
-        o, oi, s, si = res.orientation, res.orientation_index, res.samples, res.samples_index
+                statuses.append((int(ix), m, float(mt[k, 0])))
         lo_o = lo_s = 0
-        for ix, m in statuses:
+        for ix, m, wall in statuses:
             hi_o = int(np.searchsorted(oi, ix))
             hi_s = int(np.searchsorted(si, ix))
-            self._take(o[lo_o:hi_o], oi[lo_o:hi_o], s[lo_s:hi_s], si[lo_s:hi_s], host_time, host_mono)
+            self._take(o[lo_o:hi_o], oi[lo_o:hi_o], ot[lo_o:hi_o], s[lo_s:hi_s], si[lo_s:hi_s], st[lo_s:hi_s])
             lo_o, lo_s = hi_o, hi_s
-            self._status(m, host_time)
-        self._take(o[lo_o:], oi[lo_o:], s[lo_s:], si[lo_s:], host_time, host_mono)
+            self._status(m, wall)
+        self._take(o[lo_o:], oi[lo_o:], ot[lo_o:], s[lo_s:], si[lo_s:], st[lo_s:])
 
     def _status(self, m: Status, host_time: float) -> None:
         up = int(m.uptime_ms)
@@ -296,24 +307,28 @@ class Logger:
             if hasattr(sk, "status"):
                 sk.status(host_time, m)
 
-    def _take(self, o, oi, s, si, host_time: float, host_mono: float) -> None:
+    def _take(self, o, oi, ot, s, si, st) -> None:
         if len(self.pend_o) or len(self.pend_s):
             o = np.concatenate([self.pend_o, o]) if len(self.pend_o) else o
             s = np.concatenate([self.pend_s, s]) if len(self.pend_s) else s
             oi = np.concatenate([np.full(len(self.pend_o), -2), oi])
             si = np.concatenate([np.full(len(self.pend_s), -2), si])
+            ot = np.concatenate([self.pend_ot, ot])
+            st = np.concatenate([self.pend_st, st])
             self.pend_o, self.pend_s = _empty(0, self.P.ORIENTATION_DTYPE), _empty(0, self.P.SAMPLE_DTYPE)
-        self._rows(o, oi, s, si, host_time, host_mono, final=False)
+            self.pend_ot, self.pend_st = np.zeros((0, 2)), np.zeros((0, 2))
+        self._rows(o, oi, ot, s, si, st, final=False)
 
     def finish(self) -> None:
         P = self.P
-        o, s = self.pend_o, self.pend_s
+        o, s, ot, st = self.pend_o, self.pend_s, self.pend_ot, self.pend_st
         self.pend_o, self.pend_s = _empty(0, P.ORIENTATION_DTYPE), _empty(0, P.SAMPLE_DTYPE)
+        self.pend_ot, self.pend_st = np.zeros((0, 2)), np.zeros((0, 2))
         if len(o) or len(s):
-            self._rows(o, np.full(len(o), -2), s, np.full(len(s), -2), *self.pend_host, final=True)
+            self._rows(o, np.full(len(o), -2), ot, s, np.full(len(s), -2), st, final=True)
 
     # -- rows ----------------------------------------------------------------------------------------------
-    def _rows(self, o, oi, s, si, host_time, host_mono, final: bool) -> None:
+    def _rows(self, o, oi, ot, s, si, st, final: bool) -> None:
         no, ns = len(o), len(s)
         if no + ns == 0:
             return
@@ -338,11 +353,12 @@ class Logger:
         if not final and not (o_row[last] >= 0 and s_row[last] >= 0):
             # The last instant may still get its partner frame in the next batch (or the link goes quiet: then
             # run_log writes it after DECODE_PERIOD_S).
-            self.pend_o = o[o_row[last]:o_row[last] + 1].copy() if o_row[last] >= 0 else \
-                _empty(0, self.P.ORIENTATION_DTYPE)
-            self.pend_s = s[s_row[last]:s_row[last] + 1].copy() if s_row[last] >= 0 else \
-                _empty(0, self.P.SAMPLE_DTYPE)
-            self.pend_host = (host_time, host_mono)
+            if o_row[last] >= 0:
+                self.pend_o = o[o_row[last]:o_row[last] + 1].copy()
+                self.pend_ot = ot[o_row[last]:o_row[last] + 1].copy()
+            if s_row[last] >= 0:
+                self.pend_s = s[s_row[last]:s_row[last] + 1].copy()
+                self.pend_st = st[s_row[last]:s_row[last] + 1].copy()
             nrows -= 1
             o_row, s_row = o_row[:nrows], s_row[:nrows]
             if nrows == 0:
@@ -351,7 +367,10 @@ class Logger:
         has_o = o_row >= 0
         seq = np.where(has_o, o["seq"][np.maximum(o_row, 0)] if no else 0,
                        s["seq"][np.maximum(s_row, 0)] if ns else 0).astype(np.int64)
-        keep, seg, off = self._order(row_t, seq, host_mono)
+        # A row arrived with its ORIENTATION frame (else its SAMPLE).
+        when = np.where(has_o[:, None], ot[np.maximum(o_row, 0)] if no else 0.0,
+                        st[np.maximum(s_row, 0)] if ns else 0.0)
+        keep, seg, off = self._order(row_t, seq, when[:, 1])
         if not keep.any():
             return
         sel = np.flatnonzero(keep)
@@ -359,10 +378,12 @@ class Logger:
             sel = sel[:max(0, self.limit - self.rows)]
             if not len(sel):
                 return
-        self._emit(o, s, o_row[sel], s_row[sel], row_t[sel], seq[sel], seg[sel], off[sel], host_time, host_mono)
+        self._emit(o, s, o_row[sel], s_row[sel], row_t[sel], seq[sel], seg[sel], off[sel], when[sel, 0],
+                   when[sel, 1])
 
-    def _order(self, t: np.ndarray, seq: np.ndarray, host_mono: float):
-        """Rows in time order: keep mask, segment and t offset (us) per row; restarts start a segment."""
+    def _order(self, t: np.ndarray, seq: np.ndarray, mono: np.ndarray):
+        """Rows in time order: keep mask, segment and t offset (us) per row; restarts start a segment. mono: each
+        row's arrival on the host's monotonic clock."""
         n = len(t)
         keep = np.ones(n, dtype=bool)
         seg = np.empty(n, dtype=np.int64)
@@ -373,7 +394,7 @@ class Logger:
                 keep[i:] = False
                 break
             if self.restart_pending and self.newest is not None:
-                self._restart(int(t[i]), int(seq[i]), host_mono, self.restart_pending)
+                self._restart(int(t[i]), int(seq[i]), float(mono[i]), self.restart_pending)
                 continue
             if self.newest is None:
                 self.newest = int(t[i]) - 1
@@ -399,7 +420,7 @@ class Logger:
                 self.newest = int(t[j - 1])
                 self.newest_seq = int(seq[j - 1])
                 self.newest_out = self.newest + self.offset_us
-                self.last_host_mono = host_mono
+                self.last_host_mono = float(mono[j - 1])
             if j == n:
                 break
             back_us = self.newest - int(t[j])
@@ -407,7 +428,7 @@ class Logger:
             if back_us < 0 or back_us > LATE_US or sb >= SEQ_WINDOW:
                 why = (f"the device time fell back from {self.newest / 1e6:.6f} s to {int(t[j]) / 1e6:.6f} s"
                        if back_us > 0 else f"the sequence number fell back from {self.newest_seq} to {int(seq[j])}")
-                self._restart(int(t[j]), int(seq[j]), host_mono, why)
+                self._restart(int(t[j]), int(seq[j]), float(mono[j]), why)
                 i = j
                 continue
             keep[j] = False  # a late frame: its place in the file is already written
@@ -499,8 +520,9 @@ class Logger:
 class Reader:
     """Reads the link in a thread of its own, so that decoding and writing never keep the port waiting (a pty or
     USB serial buffer holds only some tens of milliseconds at megabytes per second). ``take(timeout)`` returns the
-    bytes read so far; the end of the stream (or any exception of read()) is re-raised by take() once the bytes
-    before it were taken."""
+    bytes read so far and their arrival marks, ``[(end offset, time.time(), time.monotonic()), ...]`` one per
+    read; the end of the stream (or any exception of read()) is re-raised by take() once the bytes before it were
+    taken."""
 
     MAX_QUEUED = 8 << 20  # a file is read no further ahead than this
 
@@ -508,7 +530,7 @@ class Reader:
         import threading
 
         self.link = link
-        self.chunks: List[bytes] = []
+        self.chunks: List[tuple] = []  # (bytes, wall, mono)
         self.queued = 0
         self.end: Optional[BaseException] = None
         self.cv = threading.Condition()
@@ -523,33 +545,34 @@ class Reader:
                 data = link.read()
                 if not data:
                     continue
-                if len(data) < READ_GATHER_BYTES:
-                    time.sleep(READ_GATHER_S)  # let a trickle gather: fewer, larger reads (far within the buffers)
+                mark = (time.time(), time.monotonic())
                 with cv:
-                    self.chunks.append(data)
+                    self.chunks.append((data,) + mark)
                     self.queued += len(data)
                     if self.queued >= DECODE_BYTES:
                         cv.notify()
                     while self.queued >= self.MAX_QUEUED and not self.stopping:
                         cv.wait(0.1)
+                if len(data) < READ_GATHER_BYTES:
+                    time.sleep(READ_GATHER_S)  # let a trickle gather: fewer, larger reads (far within the buffers)
         except BaseException as e:  # EndOfStream, and whatever a test link raises (KeyboardInterrupt)
             with cv:
                 self.end = e
                 cv.notify()
 
-    def take(self, timeout: float) -> bytes:
+    def take(self, timeout: float):
         with self.cv:
             if not self.chunks and self.end is None:
                 self.cv.wait(timeout)
             if self.chunks:
-                data = b"".join(self.chunks)
+                chunks = list(self.chunks)
                 self.chunks.clear()
                 self.queued = 0
                 self.cv.notify()
-                return data
+                return _join(chunks)
             if self.end is not None:
                 raise self.end
-            return b""
+            return b"", []
 
     def stop(self) -> None:
         with self.cv:
@@ -564,8 +587,10 @@ class ForkReader:
     for the interpreter lock), and a pause of this process is absorbed by the pipe instead of overflowing the
     port's few tens of kilobytes. Linux only (fork, F_SETPIPE_SZ); the same interface as :class:`Reader`.
 
-    The child does nothing but select/read/write; it ends with the port (exit 10 end of file, 11 hang-up, 12 read
-    error) or when this process goes away (its pipe breaks, or the parent changes)."""
+    The child does nothing but select/read/write; each read goes on the pipe as a record, ``wall:f64 mono:f64
+    length:u32`` then the bytes, so that every frame keeps the time it arrived at. It ends with the port (exit 10
+    end of file, 11 hang-up, 12 read error) or when this process goes away (its pipe breaks, or the parent
+    changes)."""
 
     PIPE_BYTES = 1 << 20
     ENDS = {10: "the port went away (end of file on the device)",
@@ -616,7 +641,8 @@ class ForkReader:
         os.close(w)
         self.pid = pid
         self.r = r
-        self.chunks: List[bytes] = []
+        self.pbuf = bytearray()           # pipe bytes not yet parsed into records
+        self.chunks: List[tuple] = []     # (bytes, wall, mono) parsed, not yet taken
         self.end: Optional[BaseException] = None
         self.done = False
 
@@ -634,47 +660,55 @@ class ForkReader:
         why = self.ENDS.get(code, f"the port reader ended ({code})")
         self.end = EndOfStream(f"{self.link.name}: {why}")
 
-    def _read_pipe(self, timeout: float) -> bytes:
+    def _parse(self, data: bytes) -> None:
+        pb = self.pbuf
+        pb += data
+        k = 0
+        n = len(pb)
+        while n - k >= _REC.size:
+            wall, mono, m = _REC.unpack_from(pb, k)
+            if n - k - _REC.size < m:
+                break
+            self.chunks.append((bytes(pb[k + _REC.size:k + _REC.size + m]), wall, mono))
+            k += _REC.size + m
+        del pb[:k]
+
+    def _read_pipe(self, timeout: float) -> bool:
+        """Read what the pipe has within timeout into self.chunks; False at its end (the child is gone)."""
         import select
 
         r, _, _ = select.select([self.r], [], [], timeout)
         if not r:
-            return b""
+            return True
         data = os.read(self.r, 4 << 20)
         if not data:
-            self._reap(block=True)
-            if self.end is None:
-                self.end = EndOfStream(f"{self.link.name}: the port reader ended")
-            raise self.end
-        return data
+            return False
+        self._parse(data)
+        return True
 
-    def take(self, timeout: float) -> bytes:
-        """What the pipe brings within `timeout` s (returns early at DECODE_BYTES): batches, as Reader.take."""
-        if self.chunks:
-            data = b"".join(self.chunks)
-            self.chunks.clear()
-            return data
-        if self.r < 0:
-            if self.end is not None:
-                raise self.end
-            return b""
-        got: List[bytes] = []
-        n = 0
+    def _closed(self) -> None:
+        os.close(self.r)
+        self.r = -1
+        self._reap(block=True)
+        if self.end is None:
+            self.end = EndOfStream(f"{self.link.name}: the port reader ended")
+
+    def take(self, timeout: float):
+        """What the pipe brings within `timeout` s (early at DECODE_BYTES): bytes and marks, as Reader.take."""
         deadline = time.monotonic() + timeout
-        try:
-            while n < DECODE_BYTES:
-                left = deadline - time.monotonic()
-                if left <= 0:
-                    break
-                data = self._read_pipe(left)
-                got.append(data)
-                n += len(data)
-        except EndOfStream:
-            os.close(self.r)
-            self.r = -1
-            if not got:
-                raise
-        return b"".join(got)
+        while self.r >= 0 and sum(len(c[0]) for c in self.chunks) < DECODE_BYTES:
+            left = deadline - time.monotonic()
+            if left <= 0:
+                break
+            if not self._read_pipe(left):
+                self._closed()
+        if self.chunks:
+            chunks = list(self.chunks)
+            self.chunks.clear()
+            return _join(chunks)
+        if self.r < 0 and self.end is not None:
+            raise self.end
+        return b"", []
 
     def stop(self) -> None:
         """End the child and keep what it had copied: the pipe is read to its end."""
@@ -689,13 +723,26 @@ class ForkReader:
                     data = os.read(self.r, 4 << 20)
                     if not data:
                         break
-                    self.chunks.append(data)
+                    self._parse(data)
             except OSError:
                 pass
             os.close(self.r)
             self.r = -1
         self._reap(block=True)
         self.end = None  # stopped on purpose: not an end of stream
+
+
+_REC = struct.Struct("<ddI")
+
+
+def _join(chunks: List[tuple]):
+    """(bytes, [(end offset, wall, mono), ...]) of chunks (bytes, wall, mono)."""
+    marks = []
+    end = 0
+    for data, wall, mono in chunks:
+        end += len(data)
+        marks.append((end, wall, mono))
+    return b"".join(c[0] for c in chunks), marks
 
 
 def _copy_port(fd: int, w: int, parent: int) -> int:
@@ -722,6 +769,7 @@ def _copy_port(fd: int, w: int, parent: int) -> int:
         if not data:
             return 10
         got = len(data)
+        data = _REC.pack(time.time(), time.monotonic(), got) + data
         try:
             while data:
                 data = data[os.write(w, data):]
@@ -768,21 +816,32 @@ def run_log(link: Link, path: str, duration: Optional[float] = None, count: Opti
     nbytes = 0
     head = b""
     buf = bytearray()
+    marks: list = []  # (end offset in buf, wall, mono) per read
     last_decode = t0
     frames_t0, frames_n0, rate = t0, 0, 0.0
 
     def on_term(signum, frame):
         raise Stop()
 
+    def add(data: bytes, mk: list) -> None:
+        nonlocal nbytes, head
+        if len(head) < 48:
+            head += data[:48 - len(head)]
+        base = len(buf)
+        marks.extend((base + e, w, m) for e, w, m in mk)
+        buf.extend(data)
+        nbytes += len(data)
+
     def decode() -> None:
-        nonlocal buf, last_decode
+        nonlocal buf, marks, last_decode
         last_decode = time.monotonic()
         if not buf:
             return
-        data = bytes(buf)
-        buf = bytearray()
+        data, mk = bytes(buf), marks
+        buf, marks = bytearray(), []
+        held = dec.pending
         res = dec.feed_bulk(data)
-        logger.feed(res, time.time(), last_decode)
+        logger.feed(res, time.time(), last_decode, _frame_times(data, held, mk, res))
 
     try:
         old_term = signal.signal(signal.SIGTERM, on_term)
@@ -807,7 +866,7 @@ def run_log(link: Link, path: str, duration: Optional[float] = None, count: Opti
                 ended = "restart"
                 break
             try:
-                data = reader.take(DECODE_PERIOD_S)
+                data, mk = reader.take(DECODE_PERIOD_S)
             except EndOfStream as e:
                 reason = str(e)
                 decode()  # what came before the end (it may announce the end)
@@ -815,11 +874,8 @@ def run_log(link: Link, path: str, duration: Optional[float] = None, count: Opti
                 break
             if not data:
                 logger.finish()  # the link is quiet: the instant held for its partner frame is complete
-            if data:
-                if len(head) < 48:
-                    head += data[:48 - len(head)]
-                nbytes += len(data)
-                buf += data
+            else:
+                add(data, mk)
             now = time.monotonic()
             if buf:
                 decode()
@@ -854,9 +910,7 @@ def run_log(link: Link, path: str, duration: Optional[float] = None, count: Opti
         sys.setswitchinterval(old_switch)
         try:
             try:
-                rest = reader.take(0)
-                buf += rest
-                nbytes += len(rest)
+                add(*reader.take(0))
             except BaseException:
                 pass  # the end was already seen, or the log was stopped: what was read is in buf
             decode()
@@ -902,6 +956,29 @@ def run_log(link: Link, path: str, duration: Optional[float] = None, count: Opti
               f"rows not written", file=sys.stderr)
         return L.EXIT_DATA_LOST
     return L.EXIT_OK
+
+
+def _frame_times(data: bytes, held: int, marks: list, res):
+    """(orientation, samples, messages) arrival times, (N, 2) arrays of (wall, mono), of the frames of ``res`` =
+    ``Decoder.feed_bulk(data)``: a frame arrived with the read that brought its delimiter. ``held``: the decoder's
+    pending bytes before the call (then its first frame, index -1, completes the held one and the others are counted
+    from the second delimiter on, as orient.protocol._feed_bulk does). None without marks."""
+    if not marks:
+        return None
+    z = np.flatnonzero(np.frombuffer(data, dtype=np.uint8) == 0)
+    if not len(z):
+        return None
+    ends = np.fromiter((m[0] for m in marks), dtype=np.int64, count=len(marks))
+    tm = np.array([(m[1], m[2]) for m in marks], dtype=np.float64)
+    shift = 1 if held else 0
+
+    def at(ix) -> np.ndarray:
+        ix = np.asarray(ix, dtype=np.int64)
+        k = np.clip(np.where(ix < 0, 0, ix + shift), 0, len(z) - 1)
+        c = np.clip(np.searchsorted(ends, z[k], side="right"), 0, len(tm) - 1)
+        return tm[c]
+
+    return at(res.orientation_index), at(res.samples_index), at(res.messages_index)
 
 
 def not_protocol_text(name: str, nbytes: int, dec: Decoder, head: bytes) -> str:
