@@ -38,12 +38,13 @@ def test_version_is_one_number_from_one_place():
     for part in ("host", "sim"):
         assert pyproject(part)["project"]["dynamic"][0] == "version"
         assert "version" not in pyproject(part)["project"]
-    # CMake's project() version: read from VERSION, or (until the top-level CMakeLists.txt does so) the same number
+    # CMake's project() version (orient/version.h, the manifests): read from the same file, or the same number
     cmake = (REPO / "CMakeLists.txt").read_text()
     m = re.search(r"project\(\s*orient\s+VERSION\s+(\S+)", cmake)
     assert m, "no project(orient VERSION ...) in CMakeLists.txt"
-    v = m.group(1)
-    assert v == VERSION or ("VERSION" in cmake and v.startswith("${")), (v, VERSION)
+    reads = re.search(r'file\(STRINGS\s+"\$\{CMAKE_CURRENT_SOURCE_DIR\}/VERSION"\s+(\w+)', cmake)
+    assert m.group(1) == VERSION or (reads and m.group(1) == "${" + reads.group(1) + "}"), \
+        f"CMakeLists.txt project() has version {m.group(1)}, VERSION says {VERSION}"
 
 
 def test_distribution_names_and_metadata():
