@@ -109,7 +109,8 @@ if orientd.exists():
     rows = np.array([[float(x) for x in ln.split(",")[:5]] for ln in p.stdout.splitlines()[1:]])
     assert np.max(np.abs(rows[:, 0] - tr.t)) <= 1e-6
     err = np.max(np.abs(rows[:, 1:] - q))
-    assert err <= 5.000001e-10, f"orient.estimate differs from orientd --replay by {err}"
+    assert err <= 5.000001e-10, (f"orient.estimate differs from {orientd} --replay by {err} (is that orientd "
+                                 "built from this tree's sources?)")
     print(f"packaging.sh: the installed package's estimator equals {orientd} --replay to the printed digit")
 else:
     print(f"packaging.sh: note: {orientd} not built: the estimator was not compared with orientd --replay")
