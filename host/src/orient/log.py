@@ -74,7 +74,7 @@ FLUSH_PERIOD_S = 0.5
 DECODE_PERIOD_S = 0.05      # bytes are decoded in batches at least this often (and every DECODE_BYTES)
 DECODE_BYTES = 1 << 18
 READ_GATHER_BYTES = 2048    # after a read smaller than this the reader waits READ_GATHER_S before the next one
-READ_GATHER_S = 0.002
+READ_GATHER_S = 0.001
 LATE_US = 1_000_000         # a frame at most this far behind the newest (and within SEQ_WINDOW) is late, not a restart
 QUAT_NORM_TOL = 1e-3        # as the trace reader's: a quaternion further from unit is not one
 INVALID_QUAT = 1
@@ -776,7 +776,9 @@ def _copy_port(fd: int, w: int, parent: int) -> int:
         except OSError:  # the parent went away (EPIPE)
             return 0
         if got < READ_GATHER_BYTES:
-            time.sleep(READ_GATHER_S)  # a trickle: fewer, larger reads (the port holds far more than this)
+            # A trickle: let it gather (fewer, larger reads, and the CPU left to the device's side on a busy
+            # machine); a frame's arrival time is then late by at most READ_GATHER_S.
+            time.sleep(READ_GATHER_S)
 
 
 def _reader_for(link: Link):
@@ -929,7 +931,7 @@ def run_log(link: Link, path: str, duration: Optional[float] = None, count: Opti
     where = writer.final_path
     msg = (f"orient log: {reason}; {writer.rows_on_disk} rows in {where} ({c.frames_ok} frames, dropped "
            f"{c.dropped_frames}, CRC errors {c.bad_crc}, other bad frames {c.rejected - c.bad_crc}, garbage "
-           f"{c.garbage_bytes} B, {nbytes} B read)")
+           f"{c.garbage_bytes} B); {nbytes} B read")
     if logger.segment:
         msg += f"; {logger.segment} device restart(s): " + "; ".join(logger.restarts)
     if logger.late:
