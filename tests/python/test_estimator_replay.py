@@ -81,12 +81,13 @@ def test_gyro_mode_starts_from_truth_and_integrates_exactly(tmp_path):
 def test_simulated_9d_and_6d_accuracy(tmp_path):
     from orient.trace import read_trace
 
-    # ideal sensor, hand-held motion with 3 m/s^2 accelerations: about 1.6 deg (9D total), 0.87 deg (6D incl.)
+    # ideal sensor, hand-held motion with 3 m/s^2 accelerations: about 2.7 deg (9D total; 1.6 with the old fixed
+    # 25 s heading filter, which does worse on noisy sensors: docs/ESTIMATOR.md), 0.87 deg (6D incl.)
     path = generate(tmp_path, "handheld", "--noise-free", "--duration", "60", "--seed", "1")
     tr = read_trace(path)
     s9 = score(replay(path, "9d")[:, 1:5], tr.quat)
     s6 = score(replay(path, "6d")[:, 1:5], tr.quat)
-    assert s9.total_deg < 2.5, s9
+    assert s9.total_deg < 3.2, s9
     assert s6.inclination_deg < 1.3, s6
 
 

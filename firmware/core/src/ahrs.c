@@ -32,10 +32,9 @@ const orient_ahrs_settings orient_ahrs_default_settings = {
     .gyr_max = ORIENT_R(139.6), /* 8000 deg/s: twice the range of a 4000 deg/s part */
     .tau_acc = ORIENT_R(2.5),
     .tau_acc_rest = ORIENT_R(10.0),
-    .tau_mag = ORIENT_R(25.0),
     .acc_reject = ORIENT_R(100.0), /* effectively off: averaging in frame I needs the accelerations to cancel */
     .gravity = ORIENT_R(9.81),
-    .bias_clip = ORIENT_R(0.06), /* 3.4 deg/s */
+    .bias_clip = ORIENT_R(0.2), /* 11.5 deg/s: a vertical bias of +-10 deg/s can be learned */
     .tau_bias_rest = ORIENT_R(10.0),
     /* In-motion bias Kalman filter: while the bias is unknown its gain is limited only by the low-pass the
      * measurement comes through; it settles at a 4 s time constant. With VQF's values (0.5 deg/s, 0.1 deg/s,
@@ -49,7 +48,6 @@ const orient_ahrs_settings orient_ahrs_default_settings = {
     /* 0 -> 0.1: simulated 9D total 3.52 -> 2.23 deg (hand-held 11.1 -> 3.3), 6D 1.07 -> 1.24; BROAD 9D 1.57 -> 1.59 */
     .bias_vertical_factor = ORIENT_R(0.1),
     .tau_bias_var = ORIENT_R(1.0),
-    .tau_bias_mag = ORIENT_R(0.0),
     /* MEMS gyros' sensitivity is specified to +-1..3% and their cross-axis sensitivity to +-1..2% (MPU-9250 datasheet
      * PS-MPU-9250A-01 table 1: +-3% and +-2%); at BROAD's fast rotations (rms 7-9 rad/s) 0.3% drifts 1.5 deg/s */
     .tau_scale = ORIENT_R(0.4),
@@ -61,13 +59,7 @@ const orient_ahrs_settings orient_ahrs_default_settings = {
     .rest_th_acc = ORIENT_R(0.8),
     .rest_min_t = ORIENT_R(0.5),
     .rest_th_tilt = ORIENT_R(0.01), /* 0.6 deg; the long run (test_longrun) needs it: 0.005 .. 0.01 */
-    .mag_norm_th = ORIENT_R(0.15),
-    .mag_dip_th = ORIENT_R(0.17), /* in sin(dip): ~10 deg */
-    .mag_min_undisturbed_t = ORIENT_R(0.5),
-    .mag_max_reject_t = ORIENT_R(60.0),
-    .mag_reject_factor = ORIENT_R(2.0),
     .mag_new_t = ORIENT_R(20.0),
-    .mag_new_first_t = ORIENT_R(5.0),
     .mag_new_min_gyr = ORIENT_R(0.35), /* 20 deg/s */
     .tau_mag_ref = ORIENT_R(20.0),
     .mag_period = ORIENT_R(0.02), /* use the magnetometer at 50 Hz at most */
@@ -81,7 +73,10 @@ const orient_ahrs_settings orient_ahrs_default_settings = {
     .latency = ORIENT_R(0.0),
     .gyr_noise = ORIENT_R(0.00017), /* 0.01 deg/s/sqrt(Hz) */
     .acc_dir_noise = ORIENT_R(0.005),
-    .mag_dir_noise = ORIENT_R(0.02),
+    .mag_noise = ORIENT_R(0.01),
+    .gyr_bias = ORIENT_R(0.005),
+    .mag_floor = ORIENT_R(0.05),
+    .mag_corr_t = ORIENT_R(1.0),
 };
 
 static void reset_orientation(orient_ahrs *e)
@@ -236,9 +231,11 @@ static uint32_t step(orient_ahrs *e, bool first, orient_real dt, orient_vec3 gyr
         ahrs_rest_update(e, gyr, acc, dt);
         if (!gap) {
             ahrs_strapdown_integrate(e, e->sd.last_w, dt);
-            orient_real q = s->gyr_noise * s->gyr_noise * dt + ahrs_bias_var_mean(e) * dt * dt;
+            orient_real qn = s->gyr_noise * s->gyr_noise * dt;
+            orient_real q = qn + ahrs_bias_var_mean(e) * dt * dt;
             e->incl.var += q;
-            e->head.var += q;
+            /* in 9D the heading filter predicts what the bias adds (ahrs_heading.c) */
+            e->head.var += e->mode == ORIENT_MODE_9D ? qn : q;
         }
     } else {
         ahrs_rest_update(e, gyr, acc, 0);
@@ -324,13 +321,19 @@ void orient_ahrs_gyro_correction(const orient_ahrs *ahrs, orient_real m[9])
 
 void orient_ahrs_uncertainty(const orient_ahrs *ahrs, orient_real *incl_std, orient_real *heading_std)
 {
+    const orient_real lim = ORIENT_PI * ORIENT_PI;
     if (incl_std) {
-        *incl_std = orient_sqrt(ahrs->incl.var);
+        orient_real v = ahrs->incl.var;
+        *incl_std = orient_sqrt(v < lim ? v : lim);
     }
     if (heading_std) {
-        /* without a magnetometer the heading is only relative to the start; report what has accumulated */
+        /* the filter's variance, plus in 9D the floor of a real field's correlated heading errors; without a
+         * magnetometer the heading is only relative to the start: what has accumulated */
         orient_real v = ahrs->head.var;
-        *heading_std = orient_sqrt(v > ORIENT_PI * ORIENT_PI ? ORIENT_PI * ORIENT_PI : v);
+        if (ahrs->mode == ORIENT_MODE_9D && ahrs->head.n > 0) {
+            v += ahrs->s.mag_floor * ahrs->s.mag_floor;
+        }
+        *heading_std = orient_sqrt(v < lim ? v : lim);
     }
 }
 

@@ -135,6 +135,12 @@ void ahrs_bias_rest_update(orient_ahrs *e, orient_vec3 gyr_lp, orient_real dt)
     P[0] = P[0] > vmin ? P[0] : vmin;
     P[3] = P[3] > vmin ? P[3] : vmin;
     P[5] = P[5] > vmin ? P[5] : vmin;
+    /* the heading filter's vertical bias is known as well as this (its gain on the heading left at zero) */
+    orient_real pv = (P[0] + P[3] + P[5]) / 3;
+    if (e->head.pvv > pv) {
+        e->head.pdv *= orient_sqrt(pv / e->head.pvv);
+        e->head.pvv = pv;
+    }
 }
 
 /*

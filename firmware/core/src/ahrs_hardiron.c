@@ -132,7 +132,7 @@ void ahrs_hardiron_update(orient_ahrs *e, orient_vec3 mag)
         orient_vec3 applied = nb >= s->hi_min ? bb : orient_vec3_make(0, 0, 0);
         if (orient_vec3_norm(orient_vec3_sub(applied, hi->b)) > s->hi_min) {
             /* the corrected field's norm and dip change: learn the reference again (from the next stable field) */
-            ahrs_heading_forget_ref(e);
+            ahrs_heading_forget_ref(e, orient_vec3_norm(orient_vec3_sub(applied, hi->b)));
             /* and the heading, which was referenced to the uncorrected field: average it afresh (fast start)
              * when the change is large enough to have turned it by degrees */
             if (orient_vec3_norm(orient_vec3_sub(applied, hi->b)) > s->hi_restart) {

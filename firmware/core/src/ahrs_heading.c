@@ -1,23 +1,48 @@
 /* SPDX-License-Identifier: MIT */
 /*
- * ahrs_heading.c - heading: the rotation h about +z that turns the tilt-compensated magnetometer's horizontal
- * part to north, and magnetic disturbance detection on the field's norm and dip against a slowly adapted
- * reference (VQF, Laidig & Seel 2023, section 3.4), with a new homogeneous field accepted after a while.
+ * ahrs_heading.c - heading and the world-vertical gyro bias: a Kalman filter over x = [heading correction d,
+ * vertical bias correction v] (the horizontal bias stays with the inclination, ahrs_bias.c). A vertical bias
+ * error v turns the heading at -v, so the heading measurements from the tilt-compensated magnetometer teach it
+ * (applied to the body-frame bias along the world vertical seen in the body, r_z).
+ *   predict over dt:  d' = d - dt v           P_dd += -2 dt P_dv + dt^2 P_vv,  P_dv -= dt P_vv,
+ *                     P_vv += bias random walk (bias_sigma_motion^2 / tau_bias_motion per s), up to gyr_bias^2
+ *                     (and N^2 dt, the gyro's white noise, every sample in ahrs.c)
+ *   measure:          y = the heading of the field's horizontal part in the current 9D frame (should be north),
+ *                     variance R = (mag_noise / cos(dip))^2 + tan(dip)^2 var_incl + mag_floor^2 + (turn within
+ *                     half a magnetometer interval)^2 per sample, counted as one independent measurement per
+ *                     mag_corr_t (the errors of a real field are correlated over that long: the filter must not
+ *                     average them down as white noise)
+ * Disturbances are found from innovation statistics instead of fixed thresholds: the field's norm and dip are
+ * compared with a reference that carries its own variance, against the clean field's scatter learned from the
+ * samples that pass (so a sensor on a running body, whose dip scatters with its tilt errors, is not judged
+ * disturbed all the time); a failing field is down-weighted by what its deviation implies for the heading. The
+ * heading innovation has a chi-square gate on its predicted variance (an inconsistent one is down-weighted to the
+ * gate). A field that fails for long while it stays homogeneous (stable during rotation) becomes the new
+ * reference, and a heading innovation that stays inconsistent while the field passes widens P_dd until it is
+ * accepted (a new homogeneous field, indoors vs outdoors), both without a human.
  */
 #include "ahrs_internal.h"
 #include "orient/quat.h"
 #include "orient/vec3.h"
+
+/* Fixed model constants (physics or statistics, not fitted to a dataset). */
+#define GATE2 ORIENT_R(9.0)        /* chi-square gate: 3 sigma */
+#define FIELD_SIGMA ORIENT_R(0.015) /* relative; norm and sin(dip) variation of a clean field (noise and the
+                                     * field's own inhomogeneity over a room) */
+#define REF_VAR0 ORIENT_R(0.09)    /* relative^2; variance of a reference taken from a single sample */
+#define P_DD0 ORIENT_R(9.87)       /* rad^2: heading unknown (pi^2) */
 
 void ahrs_heading_init(orient_ahrs *e)
 {
     orient_ahrs_heading_state *hd = &e->head;
     hd->ref_norm = 0;
     hd->ref_dip = 0;
+    hd->ref_var = REF_VAR0;
     hd->cand_norm = -1;
     hd->cand_dip = 0;
     hd->cand_t = 0;
-    hd->undisturbed_t = 0;
-    hd->reject_t = e->s.mag_max_reject_t;
+    hd->incons_t = 0;
+    hd->sn2 = hd->sd2 = FIELD_SIGMA * FIELD_SIGMA;
     hd->dist = true;
     hd->have_ref = false;
     hd->since = 0;
@@ -28,13 +53,18 @@ void ahrs_heading_reset(orient_ahrs *e)
 {
     orient_ahrs_heading_state *hd = &e->head;
     hd->h = orient_quat_identity();
-    hd->n = 0;
-    hd->warm_done = false;
-    hd->var = ORIENT_R(4.0);
+    ahrs_heading_restart(e);
 }
 
-void ahrs_heading_forget_ref(orient_ahrs *e)
+void ahrs_heading_forget_ref(orient_ahrs *e, orient_real change)
 {
+    orient_ahrs_heading_state *hd = &e->head;
+    if (hd->have_ref && hd->ref_norm > ORIENT_R(0.0)) {
+        /* a change c of the field turns the heading by up to c / (norm cos(dip)); sin^2(dip) of the reference */
+        orient_real c2 = ORIENT_R(1.0) - hd->ref_dip * hd->ref_dip;
+        c2 = c2 > ORIENT_R(0.01) ? c2 : ORIENT_R(0.01);
+        hd->var += change * change / (hd->ref_norm * hd->ref_norm * c2);
+    }
     e->head.have_ref = false;
     e->head.cand_t = 0;
     e->head.cand_norm = -1;
@@ -42,8 +72,23 @@ void ahrs_heading_forget_ref(orient_ahrs *e)
 
 void ahrs_heading_restart(orient_ahrs *e)
 {
-    e->head.n = 0;
-    e->head.warm_done = false;
+    orient_ahrs_heading_state *hd = &e->head;
+    hd->n = 0;
+    hd->var = P_DD0;
+    hd->pdv = 0;
+    hd->pvv = e->s.gyr_bias * e->s.gyr_bias;
+}
+
+/* rotate the heading by ang about +z (world side) */
+static void turn_heading(orient_ahrs_heading_state *hd, orient_real ang)
+{
+    orient_quat rz;
+    if (orient_fabs(ang) < ORIENT_R(0.1)) {
+        rz = orient_quat_make(1, 0, 0, ang / 2); /* normalized below; angle error ang^3/24 */
+    } else {
+        rz = orient_quat_make(orient_cos(ang / 2), 0, 0, orient_sin(ang / 2));
+    }
+    hd->h = orient_quat_normalize(orient_quat_mul(rz, hd->h));
 }
 
 void ahrs_heading_update(orient_ahrs *e, orient_vec3 mag, orient_real dt_gyr)
@@ -51,7 +96,7 @@ void ahrs_heading_update(orient_ahrs *e, orient_vec3 mag, orient_real dt_gyr)
     const orient_ahrs_settings *s = &e->s;
     orient_ahrs_heading_state *hd = &e->head;
     if (hd->n > 0 && hd->since < s->mag_period) {
-        /* decimated: the heading filter (tau_mag of tens of seconds) gains nothing from more samples */
+        /* decimated: a slow filter gains nothing from more samples */
         if (hd->dist) {
             e->flags |= ORIENT_AHRS_MAG_REJECTED;
         }
@@ -74,96 +119,145 @@ void ahrs_heading_update(orient_ahrs *e, orient_vec3 mag, orient_real dt_gyr)
     orient_quat q6 = orient_quat_mul(e->incl.a, e->sd.g);
     orient_vec3 me = orient_quat_rotate(q6, mag);
     orient_real norm = orient_vec3_norm(me);
-    if (!(norm > ORIENT_R(0.0))) {
-        e->flags |= ORIENT_AHRS_MAG_REJECTED;
+    orient_real bh2 = me.x * me.x + me.y * me.y;
+    if (!(norm > ORIENT_R(0.0)) || !(bh2 > ORIENT_R(1e-4) * norm * norm)) {
+        e->flags |= ORIENT_AHRS_MAG_REJECTED; /* no field, or one pointing straight up/down: no heading in it */
         return;
     }
     orient_real dip = me.z / norm; /* sine of the (upward) dip angle */
+    orient_real cos2 = bh2 / (norm * norm), tan2 = (ORIENT_R(1.0) - cos2) / cos2;
 
-    /* disturbance detection: norm and dip against a slowly adapted reference (VQF section 3.4) */
-    orient_real kref = ahrs_gain(dt, s->tau_mag_ref);
-    if (hd->have_ref && orient_fabs(norm - hd->ref_norm) < s->mag_norm_th * hd->ref_norm &&
-        orient_fabs(dip - hd->ref_dip) < s->mag_dip_th) {
-        hd->undisturbed_t += dt;
-        if (hd->undisturbed_t >= s->mag_min_undisturbed_t) {
-            hd->dist = false;
-            hd->ref_norm += kref * (norm - hd->ref_norm);
-            hd->ref_dip += kref * (dip - hd->ref_dip);
-        }
-    } else {
-        hd->undisturbed_t = 0;
-        hd->dist = true;
+    /* --- predict --- */
+    orient_real pvv0 = s->gyr_bias * s->gyr_bias;
+    /* the residual scale-factor/cross-axis error of the gyro (about scale_clip / 3 after the in-motion correction)
+     * turns the heading in proportion to the rotation: a random walk of that std per radian turned */
+    const orient_real rz[3] = {2 * (q6.x * q6.z - q6.w * q6.y), 2 * (q6.y * q6.z + q6.w * q6.x),
+                               1 - 2 * (q6.x * q6.x + q6.y * q6.y)};
+    orient_real wz = e->sd.last_w.x * rz[0] + e->sd.last_w.y * rz[1] + e->sd.last_w.z * rz[2];
+    orient_real ss = s->scale_clip / 3;
+    hd->var += dt * (dt * hd->pvv - 2 * hd->pdv) + ss * ss * orient_fabs(wz) * dt;
+    hd->pdv -= dt * hd->pvv;
+    if (hd->pvv < pvv0) {
+        hd->pvv += s->bias_sigma_motion * s->bias_sigma_motion / s->tau_bias_motion * dt;
     }
-    /* a new homogeneous field, stable for a while during rotation, becomes the reference */
-    if (orient_fabs(norm - hd->cand_norm) < s->mag_norm_th * hd->cand_norm &&
-        orient_fabs(dip - hd->cand_dip) < s->mag_dip_th) {
-        /* a new field must be seen while turning (so that it is not a local disturbance merely held still);
-         * the very first one is also accepted at rest, or a resting sensor would never get a reference */
-        if (!hd->have_ref || orient_vec3_norm(e->rest.gyr_lp) >= s->mag_new_min_gyr) {
+
+    /* --- field tests: norm and dip against the reference, with the clean field's learned scatter --- */
+    orient_real dn = hd->have_ref ? (norm - hd->ref_norm) / hd->ref_norm : ORIENT_R(0.0);
+    orient_real dd = hd->have_ref ? dip - hd->ref_dip : ORIENT_R(0.0);
+    bool field_ok = dn * dn < GATE2 * (hd->sn2 + hd->ref_var) && dd * dd < GATE2 * (hd->sd2 + hd->ref_var);
+    orient_real kref = ahrs_gain(dt, s->tau_mag_ref);
+    orient_real vm = FIELD_SIGMA * FIELD_SIGMA + s->mag_noise * s->mag_noise;
+    if (!hd->have_ref) {
+        hd->ref_norm = norm;
+        hd->ref_dip = dip;
+        hd->ref_var = REF_VAR0;
+        hd->have_ref = true;
+    } else if (field_ok) {
+        /* the reference follows a slowly changing field: Kalman gain of the reference's own variance (fast while
+         * it is uncertain), at least dt / tau_mag_ref; its variance falls to that of a tau_mag_ref average */
+        orient_real kr = hd->ref_var / (hd->ref_var + hd->sn2);
+        kr = kr > kref ? kr : kref;
+        hd->ref_norm += kr * (norm - hd->ref_norm);
+        hd->ref_dip += kr * (dip - hd->ref_dip);
+        hd->ref_var *= ORIENT_R(1.0) - kr;
+        orient_real vmin = vm * kref;
+        hd->ref_var = hd->ref_var > vmin ? hd->ref_var : vmin;
+        /* the scatter of a clean field (noise, inhomogeneity, and in the dip the tilt errors), never below vm */
+        hd->sn2 += kref * (dn * dn - hd->sn2);
+        hd->sd2 += kref * (dd * dd - hd->sd2);
+        hd->sn2 = hd->sn2 > vm ? hd->sn2 : vm;
+        hd->sd2 = hd->sd2 > vm ? hd->sd2 : vm;
+    }
+    /* a new homogeneous field: stable (norm and dip within the clean-field scatter of a candidate) for mag_new_t
+     * while turning (a local disturbance held still is not a new field) becomes the reference */
+    orient_real cn = (norm - hd->cand_norm) / hd->cand_norm, cd = dip - hd->cand_dip;
+    if (!field_ok && hd->cand_norm > ORIENT_R(0.0) && cn * cn < GATE2 * hd->sn2 && cd * cd < GATE2 * hd->sd2) {
+        if (orient_vec3_norm(e->rest.gyr_lp) >= s->mag_new_min_gyr) {
             hd->cand_t += dt;
         }
         hd->cand_norm += kref * (norm - hd->cand_norm);
         hd->cand_dip += kref * (dip - hd->cand_dip);
-        if (hd->dist && (hd->cand_t >= s->mag_new_t || (!hd->have_ref && hd->cand_t >= s->mag_new_first_t))) {
+        if (hd->cand_t >= s->mag_new_t) {
             hd->ref_norm = hd->cand_norm;
             hd->ref_dip = hd->cand_dip;
-            hd->have_ref = true;
-            hd->dist = false;
-            hd->undisturbed_t = s->mag_min_undisturbed_t;
+            hd->ref_var = vm;
+            hd->cand_t = 0;
+            field_ok = true;
+            /* the heading in the new field may differ (another declination, a building's steel): let the
+             * innovation gate take whatever offset it has */
+            hd->var = hd->var > ORIENT_R(0.25) ? hd->var : ORIENT_R(0.25);
         }
-    } else {
+    } else if (!field_ok) {
         hd->cand_t = 0;
         hd->cand_norm = norm;
         hd->cand_dip = dip;
+    } else {
+        hd->cand_t = 0;
+        hd->cand_norm = -1;
     }
 
-    /* heading disagreement in the current 9D frame: the horizontal field should point to +y */
+    /* --- heading measurement --- */
     orient_vec3 m9 = orient_quat_rotate(hd->h, me);
-    orient_real err = orient_atan2(m9.x, m9.y);
-    orient_real k = ahrs_gain(dt, s->tau_mag);
-    if (hd->dist) {
-        if (hd->reject_t <= s->mag_max_reject_t) {
-            hd->reject_t += dt;
-            k = 0;
-        } else {
-            k /= s->mag_reject_factor;
-        }
-    } else {
-        hd->reject_t -= s->mag_reject_factor * dt;
-        if (hd->reject_t < 0) {
-            hd->reject_t = 0;
-        }
+    orient_real err = orient_atan2(m9.x, m9.y); /* the correction that turns the field's horizontal part north */
+    /* per-sample variance: noise, tilt error coupled through the dip (the filter's inclination variance, or what
+     * the dip's scatter implies if that is more) and the floor */
+    orient_real vi = e->incl.var, vd = (hd->sd2 - vm) / cos2;
+    vi = vi > vd * ORIENT_R(0.25) ? vi : vd * ORIENT_R(0.25);
+    orient_real r1 = s->mag_noise * s->mag_noise / cos2 + tan2 * vi + s->mag_floor * s->mag_floor;
+    bool first = hd->n <= ORIENT_R(0.0);
+    if (!field_ok) {
+        /* a disturbed field still points roughly north: a perturbation of relative size eps turns the heading by
+         * up to eps / cos(dip), and the norm and dip deviations bound eps from below; so its variance is added
+         * (inflated, not thrown away: a slightly disturbed field keeps the heading from drifting; weighting it
+         * down further, by the test's exceedance, held a 10 % magnet to 1.7 deg instead of 2.5 deg but cost the
+         * phones 14.2 -> 16.2 deg) */
+        r1 += (dn * dn + dd * dd) / cos2;
     }
-    /* fast start: average the first tau_mag worth of headings (1/n gain), disturbed or not while there is no
-     * reference field yet (nothing better to go by); once there is one, a disturbed sample is left out of the
-     * average too (a magnet brought near in the first tau_mag seconds turned the heading by degrees) */
-    bool skip_warm = !hd->warm_done && hd->dist && hd->have_ref && hd->n > 0;
-    if (hd->n < ORIENT_R(1e6) && !skip_warm) {
-        hd->n += ORIENT_R(1.0);
-    }
-    if (!hd->warm_done && !skip_warm) {
-        orient_real kn = ahrs_gain(dt, s->tau_mag);
-        if (ORIENT_R(1.0) / hd->n > kn) {
-            if (k < ORIENT_R(1.0) / hd->n) {
-                k = ORIENT_R(1.0) / hd->n;
+    bool use = true;
+    if (!first) {
+        /* chi-square gate on the innovation against its predicted variance (single-sample noise). An
+         * inconsistent innovation (z > 1: beyond the gate) is not thrown away but its variance raised to z^2 times
+         * the predicted one (a redescending weight: a pull the gyro does not back moves the heading only slowly,
+         * and a wrong heading estimate can still be pulled back; meanwhile the predicted variance grows with the
+         * bias and scale-factor uncertainty, so the gate opens by itself if the estimate was wrong) */
+        orient_real s1 = hd->var + r1, z = err * err / (GATE2 * s1);
+        if (z > ORIENT_R(1.0)) {
+            use = false;
+            r1 = s1 * z - hd->var; /* beyond the gate the innovation is held at the gate (Huber) */
+            hd->incons_t += field_ok ? dt : ORIENT_R(0.0);
+            if (hd->incons_t >= s->mag_new_t) {
+                /* inconsistent for long while the field itself passes: a new homogeneous field with another
+                 * heading; widen the heading variance so that it is taken */
+                hd->var += err * err;
+                hd->incons_t = 0;
             }
         } else {
-            hd->warm_done = true;
+            hd->incons_t = 0;
         }
     }
-    if (k > ORIENT_R(0.0)) {
-        orient_real ang = k * err;
-        orient_quat rz;
-        if (orient_fabs(ang) < ORIENT_R(0.1)) {
-            rz = orient_quat_make(1, 0, 0, ang / 2); /* normalized below; angle error ang^3/24 */
-        } else {
-            rz = orient_quat_make(orient_cos(ang / 2), 0, 0, orient_sin(ang / 2));
-        }
-        hd->h = orient_quat_normalize(orient_quat_mul(rz, hd->h));
-        if (s->tau_bias_mag > ORIENT_R(0.0) && hd->warm_done) {
-            ahrs_bias_feedback(e, orient_quat_mul(hd->h, q6), orient_vec3_make(0, 0, ang), dt, s->tau_bias_mag);
-        }
-        hd->var += k * (s->mag_dir_noise * s->mag_dir_noise - hd->var);
+    orient_real r = r1;
+    if (!first && dt < s->mag_corr_t) {
+        r *= s->mag_corr_t / dt;
+    }
+    hd->dist = !use || !field_ok;
+    orient_real is = ORIENT_R(1.0) / (hd->var + r);
+    orient_real kd = first ? ORIENT_R(1.0) : hd->var * is; /* the first sample sets the heading */
+    turn_heading(hd, kd * err);
+    if (!first) {
+        /* the vertical bias correction, applied along the world vertical in the body */
+        orient_real kv = hd->pdv * is * err, lim = s->bias_clip;
+        e->bias.b.x = ahrs_clamp(e->bias.b.x + kv * rz[0], lim);
+        e->bias.b.y = ahrs_clamp(e->bias.b.y + kv * rz[1], lim);
+        e->bias.b.z = ahrs_clamp(e->bias.b.z + kv * rz[2], lim);
+        hd->pvv -= hd->pdv * hd->pdv * is;
+        orient_real pmin = ORIENT_R(1e-12);
+        hd->pvv = hd->pvv > pmin ? hd->pvv : pmin;
+    }
+    orient_real f = ORIENT_R(1.0) - kd;
+    hd->pdv *= f;
+    hd->var = first ? r1 : hd->var * f;
+    if (hd->n < ORIENT_R(1e6)) {
+        hd->n += ORIENT_R(1.0);
     }
     if (hd->dist) {
         e->flags |= ORIENT_AHRS_MAG_REJECTED;

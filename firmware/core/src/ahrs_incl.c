@@ -8,6 +8,8 @@
 #include "orient/quat.h"
 #include "orient/vec3.h"
 
+#define INCL_CORR_T ORIENT_R(1.0) /* s; correlation time of the non-gravity accelerations of human motion */
+
 void ahrs_incl_reset(orient_ahrs *e)
 {
     orient_ahrs_incl_state *in = &e->incl;
@@ -16,6 +18,7 @@ void ahrs_incl_reset(orient_ahrs *e)
     in->lp1 = orient_vec3_make(0, 0, 0);
     in->n = 0;
     in->var = ORIENT_R(1.0);
+    in->dev2 = 0;
 }
 
 void ahrs_incl_update(orient_ahrs *e, orient_vec3 acc, orient_real dt)
@@ -64,8 +67,15 @@ void ahrs_incl_update(orient_ahrs *e, orient_vec3 acc, orient_real dt)
     if (s->tau_bias_motion > ORIENT_R(0.0) && warm) {
         ahrs_bias_motion_update(e, c, dt);
     }
-    /* inclination variance: the filtered direction's noise plus what the gyro adds meanwhile */
-    in->var += k * (s->acc_dir_noise * s->acc_dir_noise - in->var);
+    /* inclination variance: relaxes (with the filter's gain) to the filtered direction's noise plus what the
+     * non-gravity accelerations leave in the average: their low-passed squared direction deviation from the
+     * vertical (a6: the sample in the 6D frame) times the fraction an average over the filter's window keeps of
+     * accelerations correlated over about INCL_CORR_T (human motion: ~1 s), INCL_CORR_T / (2 tau) */
+    orient_vec3 a6 = orient_quat_rotate(in->a, ai);
+    orient_real dev2 = (a6.x * a6.x + a6.y * a6.y) / (n * n);
+    in->dev2 += k * (dev2 - in->dev2);
+    orient_real keep = INCL_CORR_T / (2 * tau + INCL_CORR_T);
+    in->var += k * (s->acc_dir_noise * s->acc_dir_noise + keep * in->dev2 - in->var);
     if (!e->initialized && e->mode == ORIENT_MODE_6D) {
         e->initialized = true;
     }

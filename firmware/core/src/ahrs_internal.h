@@ -65,8 +65,10 @@ void ahrs_bias_feedback(orient_ahrs *e, orient_quat q, orient_vec3 c_world, orie
 void ahrs_heading_init(orient_ahrs *e);
 void ahrs_heading_reset(orient_ahrs *e);
 void ahrs_heading_update(orient_ahrs *e, orient_vec3 mag, orient_real dt_gyr);
-void ahrs_heading_forget_ref(orient_ahrs *e); /* the field changed (hard iron): learn the reference again */
-void ahrs_heading_restart(orient_ahrs *e);    /* average the heading afresh (fast start) */
+/* the corrected field changed by change (uT, a new hard-iron estimate): learn the reference again, and widen the
+ * heading variance by what that change may turn it */
+void ahrs_heading_forget_ref(orient_ahrs *e, orient_real change);
+void ahrs_heading_restart(orient_ahrs *e);    /* heading unknown again: take it from the next samples */
 
 /* hard iron: updates the estimate from this sample (raw field) */
 void ahrs_hardiron_init(orient_ahrs *e);

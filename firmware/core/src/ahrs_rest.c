@@ -7,6 +7,8 @@
 #include "ahrs_internal.h"
 #include "orient/vec3.h"
 
+#define REST_MAX_RATE ORIENT_R(0.09) /* rad/s, 5.2 deg/s: the largest MEMS turn-on bias (MPU-9250: +-5 deg/s) */
+
 void ahrs_rest_init(orient_ahrs *e)
 {
     orient_ahrs_rest_state *r = &e->rest;
@@ -32,8 +34,10 @@ void ahrs_rest_update(orient_ahrs *e, orient_vec3 gyr, const orient_vec3 *acc, o
     }
     r->gyr_lp = orient_vec3_add(r->gyr_lp, orient_vec3_scale(orient_vec3_sub(gyr, r->gyr_lp), k));
     orient_vec3 dg = orient_vec3_sub(gyr, r->gyr_lp);
-    still = orient_vec3_dot(dg, dg) < s->rest_th_gyr * s->rest_th_gyr && orient_fabs(r->gyr_lp.x) <= s->bias_clip &&
-            orient_fabs(r->gyr_lp.y) <= s->bias_clip && orient_fabs(r->gyr_lp.z) <= s->bias_clip;
+    /* and the low-passed rate must be below REST_MAX_RATE (a slow steady turn is not rest; not bias_clip, which
+     * may be larger so that a large bias can be learned in motion) */
+    still = orient_vec3_dot(dg, dg) < s->rest_th_gyr * s->rest_th_gyr && orient_fabs(r->gyr_lp.x) <= REST_MAX_RATE &&
+            orient_fabs(r->gyr_lp.y) <= REST_MAX_RATE && orient_fabs(r->gyr_lp.z) <= REST_MAX_RATE;
     if (acc) {
         r->acc_lp = orient_vec3_add(r->acc_lp, orient_vec3_scale(orient_vec3_sub(*acc, r->acc_lp), k));
         orient_vec3 da = orient_vec3_sub(*acc, r->acc_lp);

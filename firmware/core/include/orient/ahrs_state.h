@@ -42,7 +42,6 @@ typedef struct {
                                 * ORIENT_AHRS_BAD_INPUT and ignored (as if dropped) */
     orient_real tau_acc;       /* s; low-pass time constant of the accelerometer in the inertial frame */
     orient_real tau_acc_rest;  /* s; the same while at rest (used when longer than tau_acc) */
-    orient_real tau_mag;       /* s; time constant of the heading correction */
     orient_real acc_reject;    /* m/s^2; | |acc| - g | above this: sample not used for inclination. Keep it above
                                 * the motion's own accelerations: leaving out part of a translation spoils the
                                 * averaging in frame I (BROAD trial 18, 6D, 3 g translations: 0.60 deg with the
@@ -61,7 +60,6 @@ typedef struct {
     orient_real bias_vertical_factor; /* weight of a pseudo-measurement that holds the world-vertical bias component
                                        * (relative to the horizontal ones); 0 = off */
     orient_real tau_bias_var;  /* s; averaging time of that disagreement */
-    orient_real tau_bias_mag;  /* s; time constant of the vertical bias loop (from heading corrections); 0 = off */
     /* in-motion gyro scale-factor and cross-axis estimation, in the in-motion bias loop; tau_scale 0 = off */
     orient_real tau_scale;     /* s; time constant of that loop (normalized: at rates well above scale_min_rate) */
     orient_real scale_clip;    /* the diagonal (scale-factor) elements of the correction matrix are clipped to +-this */
@@ -76,13 +74,9 @@ typedef struct {
     orient_real rest_th_tilt;  /* rad; the filtered accelerometer turning more than this since the stillness began
                                 * ends it (a slowly starting rotation); 0 = off */
     /* magnetic disturbance rejection */
-    orient_real mag_norm_th;   /* relative deviation of |m| from the reference that counts as disturbed */
-    orient_real mag_dip_th;    /* deviation of sin(dip) from the reference that counts as disturbed */
-    orient_real mag_min_undisturbed_t; /* s; undisturbed this long before the reference is adapted again */
-    orient_real mag_max_reject_t;      /* s; after rejecting this long, the magnetometer is used with a low gain */
-    orient_real mag_reject_factor;     /* gain divisor once mag_max_reject_t has passed */
-    orient_real mag_new_t;     /* s; a new, stable field seen this long while moving is accepted */
-    orient_real mag_new_first_t;       /* s; same for the first field after start */
+    orient_real mag_new_t;     /* s; a new homogeneous field (stable while turning, failing the tests against the
+                                * reference) seen this long becomes the reference; a heading innovation that stays
+                                * inconsistent this long while the field passes widens the heading variance */
     orient_real mag_new_min_gyr;       /* rad/s; minimal rotation rate for counting mag_new_t */
     orient_real tau_mag_ref;   /* s; adaptation time constant of the reference norm/dip */
     orient_real mag_period;    /* s; magnetometer samples closer than this to the last one used are skipped */
@@ -99,8 +93,13 @@ typedef struct {
     orient_real latency;
     /* noise figures for the uncertainty output (may come from a datasheet) */
     orient_real gyr_noise;     /* rad/s/sqrt(Hz) */
+    orient_real gyr_bias;      /* rad/s; std of the gyro's bias at power-on (prior of the vertical bias), also what
+                                * its variance grows back to without a heading reference */
     orient_real acc_dir_noise; /* rad, std of the filtered gravity direction */
-    orient_real mag_dir_noise; /* rad, std of one magnetometer heading */
+    orient_real mag_noise;     /* relative (std / field norm) noise of one magnetometer sample */
+    orient_real mag_floor;     /* rad; std of a clean field's heading error that is not white noise (residual soft
+                                * iron, the field's inhomogeneity): counted once per mag_corr_t, reported as a floor */
+    orient_real mag_corr_t;    /* s; correlation time of a clean field's heading errors */
 } orient_ahrs_settings;
 
 #ifndef ORIENT_AHRS_REST_SNAPS
@@ -131,6 +130,7 @@ typedef struct {
     orient_vec3 lp1, lp;       /* accelerometer in frame I, first and second low-pass stage */
     orient_real n;             /* samples filtered so far (1/n gain for a fast start), capped */
     orient_real var;           /* rad^2, inclination error variance (uncertainty output) */
+    orient_real dev2;          /* low-passed squared deviation of the accelerometer's direction from the vertical */
 } orient_ahrs_incl_state;
 
 /* ahrs_bias.c: gyro bias (at rest and in motion), scale-factor and cross-axis correction */
@@ -150,16 +150,19 @@ typedef struct {
     orient_real snap_t;
 } orient_ahrs_bias_state;
 
-/* ahrs_heading.c: heading correction and magnetic disturbance detection */
+/* ahrs_heading.c: heading/vertical-bias Kalman filter and magnetic disturbance detection */
 typedef struct {
     orient_quat h;             /* 6D earth -> 9D earth (rotation about +z) */
-    orient_real n;             /* samples used for the heading (1/n gain at start), capped */
-    orient_real ref_norm, ref_dip;
-    orient_real cand_norm, cand_dip, cand_t;
-    orient_real undisturbed_t, reject_t;
+    orient_real var;           /* rad^2, heading error variance P_dd (uncertainty output) */
+    orient_real pdv, pvv;      /* rad^2/s, rad^2/s^2: heading/vertical-bias cross-covariance, vertical-bias variance */
+    orient_real sn2, sd2;      /* learned scatter (variance) of a clean field's relative norm and sin(dip) */
+    orient_real n;             /* magnetometer samples used (capped) */
+    orient_real ref_norm, ref_dip; /* reference field: norm and sin(dip) */
+    orient_real ref_var;       /* relative^2, the reference's own variance */
+    orient_real cand_norm, cand_dip, cand_t; /* candidate for a new homogeneous field */
+    orient_real incons_t;      /* s the heading innovation has been inconsistent while the field passed */
     orient_real since;         /* s since the last magnetometer sample used */
-    orient_real var;           /* rad^2, heading error variance (uncertainty output) */
-    bool dist, have_ref, warm_done;
+    bool dist, have_ref;
 } orient_ahrs_heading_state;
 
 /* ahrs_hardiron.c: normal equations of p2 - p1 = (R2 - R1) b + (u2 - u1) delay over sample pairs in frame I */
