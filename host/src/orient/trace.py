@@ -118,25 +118,13 @@ def read_trace(path_or_file: PathOrFile, *, progress: Optional[Callable[[int, Op
     :func:`orient.progress.bar`'s ``update_to``.
     """
     table = read_trace_table(path_or_file, progress=progress)
-    c = table.columns
-    mag = _group(c, MAG_COLUMNS) if "mx" in c else None
-    quat = _group(c, QUAT_COLUMNS) if "qw" in c else None
-    moving = _moving(c["moving"]) if "moving" in c else None
-    return Trace(t=c.pop("t"), gyr=_group(c, ("gx", "gy", "gz")), acc=_group(c, ("ax", "ay", "az")), mag=mag,
-                 quat=quat, moving=moving, meta=table.meta)
+    c, g = table.columns, table.groups
+    moving = (c["moving"] == 1.0) if "moving" in c else None  # NaN (empty) is 0: not scored
+    return Trace(t=c["t"], gyr=g["gyr"], acc=g["acc"], mag=g.get("mag"), quat=g.get("quat"), moving=moving,
+                 meta=table.meta)
 
 
-def _group(c: Dict[str, np.ndarray], names: Sequence[str]) -> np.ndarray:
-    """Stack columns into an (N, k) array, releasing each column as it is copied (peak: one column extra)."""
-    n = len(c[names[0]])
-    out = np.empty((n, len(names)))
-    for k, nm in enumerate(names):
-        out[:, k] = c.pop(nm)
-    return out
-
-
-def _moving(mv: np.ndarray) -> np.ndarray:
-    return mv == 1.0  # NaN (empty) is 0: not scored
+TRACE_GROUPS = {"gyr": ("gx", "gy", "gz"), "acc": ("ax", "ay", "az"), "mag": MAG_COLUMNS, "quat": QUAT_COLUMNS}
 
 
 def read_trace_table(path_or_file: PathOrFile, *, keep: Optional[Sequence[str]] = None,
@@ -146,7 +134,7 @@ def read_trace_table(path_or_file: PathOrFile, *, keep: Optional[Sequence[str]] 
     of a long trace (``orient eval`` needs t, the truth and moving, not the samples)."""
     checker = _TraceChecks()
     try:
-        return read_table(path_or_file, header_check=_trace_header, what="trace",
+        return read_table(path_or_file, header_check=_trace_header, what="trace", groups=TRACE_GROUPS,
                           want=lambda header: [c for c in REQUIRED_COLUMNS + OPTIONAL_COLUMNS if c in header],
                           strict=REQUIRED_COLUMNS + OPTIONAL_COLUMNS, check=checker, keep=keep, progress=progress)
     except CsvError as e:
@@ -336,18 +324,14 @@ def read_log(path_or_file: PathOrFile, *, columns: Optional[Sequence[str]] = Non
 
     try:
         table = read_table(path_or_file, header_check=_log_header, want=want, strict=LOG_REQUIRED, check=checker,
-                           what="log", progress=progress)
+                           what="log", progress=progress, groups={"quat": QUAT_COLUMNS})
     except CsvError as e:
         if isinstance(e, TraceError):
             raise
         raise TraceError(str(e)) from None
     c = table.columns
-    n = table.rows
-    quat = np.empty((n, 4))
-    for k, nm in enumerate(QUAT_COLUMNS):
-        quat[:, k] = c[nm]
-        c[nm] = quat[:, k]
-    return Log(t=c["t"], quat=quat, columns=c, meta=table.meta, path=table.name, first_line=table.first_line)
+    return Log(t=c["t"], quat=table.groups["quat"], columns=c, meta=table.meta, path=table.name,
+               first_line=table.first_line)
 
 
 def _log_header(table: Table) -> None:
