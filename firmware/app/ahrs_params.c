@@ -26,18 +26,18 @@ typedef struct {
  * settings header says so. */
 static const param params[] = {
     {"max_gap", P_DOUBLE, offsetof(orient_ahrs_settings, max_gap), 1e-6, 1e9},
-    R_(tau_acc, 0, 1e6), R_(tau_acc_rest, 0, 1e6), R_(acc_reject, 0, 1e6),
-    R_(gravity, 0.1, 1e3), R_(bias_clip, 0, 10), R_(tau_bias_rest, 0, 1e6), R_(bias_sigma_init, 0, 10),
+    R_(tau_acc, 0, 1e6), R_(tau_acc_rest, 0, 1e6),
+    R_(gravity, 0.1, 1e3), R_(bias_clip, 0, 10), R_(bias_sigma_init, 0, 10),
     R_(bias_sigma_motion, 1e-9, 10), R_(tau_bias_motion, 1e-6, 1e6),
     {"bias_decim", P_INT, offsetof(orient_ahrs_settings, bias_decim), 1, 1000},
-    R_(bias_motion_noise, 1e-9, 10), R_(bias_vertical_factor, 0, 1e6), R_(tau_bias_var, 0, 1e6),
+    R_(bias_vertical_factor, 0, 1e6),
     R_(tau_scale, 0, 1e6), R_(scale_clip, 0, 1), R_(cross_clip, 0, 1),
-    R_(scale_min_rate, 0, 1e3), R_(rest_tau, 0, 1e6), R_(rest_th_gyr, 0, 1e3), R_(rest_th_acc, 0, 1e3),
-    R_(rest_min_t, 0, 1e6), R_(rest_th_tilt, 0, 3.2), R_(mag_new_t, 0, 1e6), R_(mag_new_min_gyr, 0, 1e3), R_(tau_mag_ref, 0, 1e6),
-    R_(mag_period, 0, 1e3), R_(tau_hi, 0, 1e6), R_(hi_pair_t, 1e-6, 1e3), R_(hi_min_info, 0, 1e6),
-    R_(hi_max, 0, 1e6), R_(hi_min, 0, 1e6), R_(hi_restart, 0, 1e6),
+    R_(rest_th_gyr, 0, 1e3), R_(rest_th_acc, 0, 1e3),
+    R_(rest_th_tilt, 0, 3.2), R_(mag_new_t, 0, 1e6), R_(tau_mag_ref, 0, 1e6),
+    R_(tau_hi, 0, 1e6),
     {"mag_delay_comp", P_BOOL, offsetof(orient_ahrs_settings, mag_delay_comp), 0, 1},
-    R_(gyr_max, 1e-3, 1e6), R_(gyr_noise, 0, 10), R_(gyr_bias, 0, 10), R_(acc_dir_noise, 0, 10), R_(mag_noise, 0, 10), R_(mag_floor, 0, 10), R_(mag_corr_t, 0, 1e6),
+    R_(gyr_max, 1e-3, 1e6), R_(gyr_noise, 0, 10), R_(acc_dir_noise, 0, 10), R_(mag_noise, 0, 10),
+    R_(mag_floor, 0, 10), R_(mag_corr_t, 0, 1e6),
 };
 
 int orientd_ahrs_param_set(orient_ahrs_settings *s, const char *assignment, char *err, size_t errlen)

@@ -32,49 +32,27 @@ const orient_ahrs_settings orient_ahrs_default_settings = {
     .gyr_max = ORIENT_R(139.6), /* 8000 deg/s: twice the range of a 4000 deg/s part */
     .tau_acc = ORIENT_R(2.5),
     .tau_acc_rest = ORIENT_R(10.0),
-    .acc_reject = ORIENT_R(100.0), /* effectively off: averaging in frame I needs the accelerations to cancel */
     .gravity = ORIENT_R(9.81),
     .bias_clip = ORIENT_R(0.2), /* 11.5 deg/s: a vertical bias of +-10 deg/s can be learned */
-    .tau_bias_rest = ORIENT_R(10.0),
-    /* In-motion bias Kalman filter: while the bias is unknown its gain is limited only by the low-pass the
-     * measurement comes through; it settles at a 4 s time constant. With VQF's values (0.5 deg/s, 0.1 deg/s,
-     * 100 s) BROAD 6D is 0.584 deg and simulated 6D 1.83 deg; with these 0.519 and 1.24 (a scalar LMS step with
-     * a 2 s time constant before: 0.521 and 1.40; bench/bench_broad.py, bench/bench_sim_accuracy.py). */
     .bias_sigma_init = ORIENT_R(0.005),     /* 0.29 deg/s */
     .bias_sigma_motion = ORIENT_R(0.0002), /* 0.011 deg/s */
     .tau_bias_motion = ORIENT_R(4.0),
     .bias_decim = 5, /* 4 costs 4 % more per update for the same scores */
-    .bias_motion_noise = ORIENT_R(0.01),
-    /* 0 -> 0.1: simulated 9D total 3.52 -> 2.23 deg (hand-held 11.1 -> 3.3), 6D 1.07 -> 1.24; BROAD 9D 1.57 -> 1.59 */
     .bias_vertical_factor = ORIENT_R(0.1),
-    .tau_bias_var = ORIENT_R(1.0),
-    /* MEMS gyros' sensitivity is specified to +-1..3% and their cross-axis sensitivity to +-1..2% (MPU-9250 datasheet
-     * PS-MPU-9250A-01 table 1: +-3% and +-2%); at BROAD's fast rotations (rms 7-9 rad/s) 0.3% drifts 1.5 deg/s */
     .tau_scale = ORIENT_R(0.4),
     .scale_clip = ORIENT_R(0.03),
     .cross_clip = ORIENT_R(0.02),
-    .scale_min_rate = ORIENT_R(2.6),
-    .rest_tau = ORIENT_R(0.1),
     .rest_th_gyr = ORIENT_R(0.08),
     .rest_th_acc = ORIENT_R(0.8),
-    .rest_min_t = ORIENT_R(0.5),
     .rest_th_tilt = ORIENT_R(0.01), /* 0.6 deg; the long run (test_longrun) needs it: 0.005 .. 0.01 */
     .mag_new_t = ORIENT_R(20.0),
-    .mag_new_min_gyr = ORIENT_R(0.35), /* 20 deg/s */
     .tau_mag_ref = ORIENT_R(20.0),
-    .mag_period = ORIENT_R(0.02), /* use the magnetometer at 50 Hz at most */
     .tau_hi = ORIENT_R(200.0),
-    .hi_pair_t = ORIENT_R(0.05),
-    .hi_min_info = ORIENT_R(0.3),
-    .hi_max = ORIENT_R(100.0),
-    .hi_min = ORIENT_R(3.0),
-    .hi_restart = ORIENT_R(15.0),
     .mag_delay_comp = false,
     .latency = ORIENT_R(0.0),
     .gyr_noise = ORIENT_R(0.00017), /* 0.01 deg/s/sqrt(Hz) */
     .acc_dir_noise = ORIENT_R(0.005),
     .mag_noise = ORIENT_R(0.01),
-    .gyr_bias = ORIENT_R(0.005),
     .mag_floor = ORIENT_R(0.05),
     .mag_corr_t = ORIENT_R(1.0),
 };

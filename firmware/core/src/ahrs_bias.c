@@ -83,7 +83,7 @@ void ahrs_bias_rest_tick(orient_ahrs *e, orient_real dt)
 {
     orient_ahrs_bias_state *bs = &e->bias;
     bs->snap_t += dt;
-    if (bs->snap_t >= e->s.rest_min_t) {
+    if (bs->snap_t >= AHRS_REST_MIN_T) {
         for (int i = 0; i + 1 < ORIENT_AHRS_REST_SNAPS; i++) {
             bs->snap[i] = bs->snap[i + 1];
         }
@@ -113,9 +113,9 @@ void ahrs_bias_rest_update(orient_ahrs *e, orient_vec3 gyr_lp, orient_real dt)
      * sample of the low-passed gyro counts as a measurement of variance N^2 / dt, so a poorly known bias (start,
      * after motion) is averaged in within a fraction of a second rather than tau_bias_rest; the gain never drops
      * below dt / tau_bias_rest (a bias that drifts). */
-    orient_real rm = s->gyr_noise * s->gyr_noise / dt, kmin = ahrs_gain(dt, s->tau_bias_rest);
+    orient_real rm = s->gyr_noise * s->gyr_noise / dt, kmin = ahrs_gain(dt, AHRS_TAU_BIAS_REST);
     /* floor: the variance of a tau-average of white noise, N^2 / (2 tau) */
-    orient_real vmin = s->gyr_noise * s->gyr_noise / (2 * s->tau_bias_rest);
+    orient_real vmin = s->gyr_noise * s->gyr_noise / (2 * AHRS_TAU_BIAS_REST);
     orient_real *P = bs->p; /* packed: 00 01 02 11 12 22 */
     orient_real kx = P[0] / (P[0] + rm), ky = P[3] / (P[3] + rm), kz = P[5] / (P[5] + rm);
     kx = kx > kmin ? kx : kmin;
@@ -243,8 +243,8 @@ void ahrs_bias_motion_update(orient_ahrs *e, orient_quat c, orient_real dt)
      * the low-passed linear acceleration, not the gyro). Its base value makes the settled variance sigma_motion^2
      * and the settled gain T / tau_bias_motion (VQF's construction, Laidig & Seel 2023 section 3.3). */
     orient_real e2 = (ex * ex + ey * ey) / 2;
-    bs->var += ahrs_gain(T, s->tau_bias_var) * (e2 - bs->var);
-    orient_real n0 = s->bias_motion_noise * s->bias_motion_noise;
+    bs->var += ahrs_gain(T, AHRS_TAU_BIAS_VAR) * (e2 - bs->var);
+    orient_real n0 = AHRS_BIAS_MOTION_NOISE * AHRS_BIAS_MOTION_NOISE;
     orient_real w = (sm2 * tf / T + sm2) * (ORIENT_R(1.0) + bs->var / n0);
     /* K = P H^T (H P H^T + W)^-1 with H the two low-passed rows of R (2 x 3) */
     const orient_real *h0 = &L[0], *h1 = &L[3];
@@ -310,10 +310,11 @@ void ahrs_bias_motion_update(orient_ahrs *e, orient_quat c, orient_real dt)
         pw /= 2;
         /* ... and held back while the bias itself is still poorly known (a bias error would be taken for a scale
          * error): weighted by sigma_motion^2 / (sigma_motion^2 + vh), 1/2 once the bias has settled */
-        orient_real ms = T / s->tau_scale * n0 / (n0 + bs->var) / (pw + s->scale_min_rate * s->scale_min_rate) *
+        orient_real ms = T / s->tau_scale * n0 / (n0 + bs->var) / (pw + AHRS_SCALE_MIN_RATE * AHRS_SCALE_MIN_RATE) *
                          sm2 / (sm2 + vh);
         for (int i = 0; i < 9; i++) {
-            bs->gm[i] = ahrs_clamp(bs->gm[i] - ms * (L[8 + i] * ex + L[17 + i] * ey), i % 4 ? s->cross_clip : s->scale_clip);
+            orient_real lim_m = i % 4 ? s->cross_clip : s->scale_clip;
+            bs->gm[i] = ahrs_clamp(bs->gm[i] - ms * (L[8 + i] * ex + L[17 + i] * ey), lim_m);
         }
     }
 }

@@ -52,7 +52,7 @@ void ahrs_hardiron_update(orient_ahrs *e, orient_vec3 mag)
         return;
     }
     orient_real span = hi->since;
-    if (span < s->hi_pair_t) {
+    if (span < AHRS_HI_PAIR_T) {
         return;
     }
     orient_real r1[9], d[9];
@@ -66,7 +66,7 @@ void ahrs_hardiron_update(orient_ahrs *e, orient_vec3 mag)
     hi->ref_u = u;
     hi->ref_g = e->sd.g;
     hi->since = 0;
-    if (span > ORIENT_R(4.0) * s->hi_pair_t) {
+    if (span > ORIENT_R(4.0) * AHRS_HI_PAIR_T) {
         return; /* too long apart (gap, missing magnetometer): frame I may have drifted */
     }
     orient_real lam = ORIENT_R(1.0) - ahrs_gain(span, s->tau_hi);
@@ -102,7 +102,7 @@ void ahrs_hardiron_update(orient_ahrs *e, orient_vec3 mag)
         for (int q = 0; q < m; q++) {
             L[m][m] -= L[m][q] * L[m][q];
         }
-        if (!(L[m][m] > (m == 0 ? ORIENT_EPSILON : s->hi_min_info))) {
+        if (!(L[m][m] > (m == 0 ? ORIENT_EPSILON : AHRS_HI_MIN_INFO))) {
             return;
         }
         L[m][m] = orient_sqrt(L[m][m]);
@@ -128,14 +128,14 @@ void ahrs_hardiron_update(orient_ahrs *e, orient_vec3 mag)
     }
     orient_vec3 bb = orient_vec3_make(z[1], z[2], z[3]);
     orient_real nb = orient_vec3_norm(bb);
-    if (nb <= s->hi_max) {
-        orient_vec3 applied = nb >= s->hi_min ? bb : orient_vec3_make(0, 0, 0);
-        if (orient_vec3_norm(orient_vec3_sub(applied, hi->b)) > s->hi_min) {
+    if (nb <= AHRS_HI_MAX) {
+        orient_vec3 applied = nb >= AHRS_HI_MIN ? bb : orient_vec3_make(0, 0, 0);
+        if (orient_vec3_norm(orient_vec3_sub(applied, hi->b)) > AHRS_HI_MIN) {
             /* the corrected field's norm and dip change: learn the reference again (from the next stable field) */
             ahrs_heading_forget_ref(e, orient_vec3_norm(orient_vec3_sub(applied, hi->b)));
             /* and the heading, which was referenced to the uncorrected field: average it afresh (fast start)
              * when the change is large enough to have turned it by degrees */
-            if (orient_vec3_norm(orient_vec3_sub(applied, hi->b)) > s->hi_restart) {
+            if (orient_vec3_norm(orient_vec3_sub(applied, hi->b)) > AHRS_HI_RESTART) {
                 ahrs_heading_restart(e);
             }
         }

@@ -5,7 +5,8 @@
  * error v turns the heading at -v, so the heading measurements from the tilt-compensated magnetometer teach it
  * (applied to the body-frame bias along the world vertical seen in the body, r_z).
  *   predict over dt:  d' = d - dt v           P_dd += -2 dt P_dv + dt^2 P_vv,  P_dv -= dt P_vv,
- *                     P_vv += bias random walk (bias_sigma_motion^2 / tau_bias_motion per s), up to gyr_bias^2
+ *                     P_vv += bias random walk (bias_sigma_motion^2 / tau_bias_motion per s), up to
+ *                     bias_sigma_init^2
  *                     (and N^2 dt, the gyro's white noise, every sample in ahrs.c)
  *   measure:          y = the heading of the field's horizontal part in the current 9D frame (should be north),
  *                     variance R = (mag_noise / cos(dip))^2 + tan(dip)^2 var_incl + mag_floor^2 + (turn within
@@ -76,7 +77,7 @@ void ahrs_heading_restart(orient_ahrs *e)
     hd->n = 0;
     hd->var = P_DD0;
     hd->pdv = 0;
-    hd->pvv = e->s.gyr_bias * e->s.gyr_bias;
+    hd->pvv = e->s.bias_sigma_init * e->s.bias_sigma_init;
 }
 
 /* rotate the heading by ang about +z (world side) */
@@ -95,7 +96,7 @@ void ahrs_heading_update(orient_ahrs *e, orient_vec3 mag, orient_real dt_gyr)
 {
     const orient_ahrs_settings *s = &e->s;
     orient_ahrs_heading_state *hd = &e->head;
-    if (hd->n > 0 && hd->since < s->mag_period) {
+    if (hd->n > 0 && hd->since < AHRS_MAG_PERIOD) {
         /* decimated: a slow filter gains nothing from more samples */
         if (hd->dist) {
             e->flags |= ORIENT_AHRS_MAG_REJECTED;
@@ -128,7 +129,7 @@ void ahrs_heading_update(orient_ahrs *e, orient_vec3 mag, orient_real dt_gyr)
     orient_real cos2 = bh2 / (norm * norm), tan2 = (ORIENT_R(1.0) - cos2) / cos2;
 
     /* --- predict --- */
-    orient_real pvv0 = s->gyr_bias * s->gyr_bias;
+    orient_real pvv0 = s->bias_sigma_init * s->bias_sigma_init;
     /* the residual scale-factor/cross-axis error of the gyro (about scale_clip / 3 after the in-motion correction)
      * turns the heading in proportion to the rotation: a random walk of that std per radian turned */
     const orient_real rz[3] = {2 * (q6.x * q6.z - q6.w * q6.y), 2 * (q6.y * q6.z + q6.w * q6.x),
@@ -172,7 +173,7 @@ void ahrs_heading_update(orient_ahrs *e, orient_vec3 mag, orient_real dt_gyr)
      * while turning (a local disturbance held still is not a new field) becomes the reference */
     orient_real cn = (norm - hd->cand_norm) / hd->cand_norm, cd = dip - hd->cand_dip;
     if (!field_ok && hd->cand_norm > ORIENT_R(0.0) && cn * cn < GATE2 * hd->sn2 && cd * cd < GATE2 * hd->sd2) {
-        if (orient_vec3_norm(e->rest.gyr_lp) >= s->mag_new_min_gyr) {
+        if (orient_vec3_norm(e->rest.gyr_lp) >= AHRS_MAG_NEW_MIN_GYR) {
             hd->cand_t += dt;
         }
         hd->cand_norm += kref * (norm - hd->cand_norm);

@@ -26,7 +26,7 @@ void ahrs_incl_update(orient_ahrs *e, orient_vec3 acc, orient_real dt)
     const orient_ahrs_settings *s = &e->s;
     orient_ahrs_incl_state *in = &e->incl;
     orient_real n = orient_vec3_norm(acc);
-    if (!(n > ORIENT_R(0.0)) || (in->n > 0 && orient_fabs(n - s->gravity) > s->acc_reject)) {
+    if (!(n > ORIENT_R(0.0)) || (in->n > 0 && orient_fabs(n - s->gravity) > AHRS_ACC_REJECT)) {
         e->flags |= ORIENT_AHRS_ACC_REJECTED;
         return;
     }

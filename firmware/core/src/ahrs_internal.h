@@ -21,6 +21,28 @@
 
 #include "orient/ahrs.h"
 
+/* Fixed model constants (settings before issue 10; none depends on the sensor or was fitted to one dataset
+ * alone; the values are the old defaults) */
+#define AHRS_TAU_BIAS_VAR ORIENT_R(1.0) /* s; averaging time of the in-motion bias loop's squared disagreement */
+/* rad/s; disagreement at which the in-motion bias loop's measurement noise doubles */
+#define AHRS_BIAS_MOTION_NOISE ORIENT_R(0.01)
+/* rad/s; rate added to the scale loop's normalization (slow motion teaches little) */
+#define AHRS_SCALE_MIN_RATE ORIENT_R(2.6)
+#define AHRS_TAU_BIAS_REST ORIENT_R(10.0) /* s; slowest time constant of the bias filter at rest */
+#define AHRS_REST_TAU ORIENT_R(0.1) /* s; low-pass of gyro and accelerometer for rest detection */
+#define AHRS_REST_MIN_T ORIENT_R(0.5) /* s; still this long = rest (also the bias snapshot interval) */
+/* m/s^2; | |acc| - g | beyond this: not used for the inclination. Effectively off: the averaging in frame I needs
+ * the accelerations to cancel (BROAD trial 18, 6D: 0.60 deg; 6.8 deg with 60, 58 deg with 20) */
+#define AHRS_ACC_REJECT ORIENT_R(100.0)
+#define AHRS_MAG_PERIOD ORIENT_R(0.02) /* s; the magnetometer is used at 50 Hz at most */
+/* rad/s (20 deg/s); a new field is only counted while turning at least this fast */
+#define AHRS_MAG_NEW_MIN_GYR ORIENT_R(0.35)
+#define AHRS_HI_PAIR_T ORIENT_R(0.05) /* s; spacing of the hard-iron sample pairs */
+#define AHRS_HI_MIN_INFO ORIENT_R(0.3) /* minimum excitation (pivot of the hard-iron normal matrix) */
+#define AHRS_HI_MAX ORIENT_R(100.0) /* uT; larger hard-iron estimates are not applied */
+#define AHRS_HI_MIN ORIENT_R(3.0) /* uT; smaller ones are not applied (below what the model resolves) */
+#define AHRS_HI_RESTART ORIENT_R(15.0) /* uT; a change of the applied estimate beyond this restarts the heading */
+
 /* first-order low-pass gain for a step dt and time constant tau (1 for tau 0): valid for any dt */
 static inline orient_real ahrs_gain(orient_real dt, orient_real tau)
 {

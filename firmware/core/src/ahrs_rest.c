@@ -24,7 +24,7 @@ void ahrs_rest_update(orient_ahrs *e, orient_vec3 gyr, const orient_vec3 *acc, o
 {
     const orient_ahrs_settings *s = &e->s;
     orient_ahrs_rest_state *r = &e->rest;
-    orient_real k = ahrs_gain(dt, s->rest_tau);
+    orient_real k = ahrs_gain(dt, AHRS_REST_TAU);
     bool still;
     if (!r->init) {
         r->gyr_lp = gyr;
@@ -58,7 +58,7 @@ void ahrs_rest_update(orient_ahrs *e, orient_vec3 gyr, const orient_vec3 *acc, o
     bool was_rest = r->rest;
     if (still) {
         r->t += dt;
-        r->rest = r->t >= s->rest_min_t;
+        r->rest = r->t >= AHRS_REST_MIN_T;
     } else {
         r->t = 0;
         r->rest = false;

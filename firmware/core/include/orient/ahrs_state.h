@@ -42,59 +42,39 @@ typedef struct {
                                 * ORIENT_AHRS_BAD_INPUT and ignored (as if dropped) */
     orient_real tau_acc;       /* s; low-pass time constant of the accelerometer in the inertial frame */
     orient_real tau_acc_rest;  /* s; the same while at rest (used when longer than tau_acc) */
-    orient_real acc_reject;    /* m/s^2; | |acc| - g | above this: sample not used for inclination. Keep it above
-                                * the motion's own accelerations: leaving out part of a translation spoils the
-                                * averaging in frame I (BROAD trial 18, 6D, 3 g translations: 0.60 deg with the
-                                * default, 6.8 deg with 60, 58 deg with 20) */
     orient_real gravity;       /* m/s^2 */
     /* bias estimation */
     orient_real bias_clip;     /* rad/s; bias estimate and its per-update disagreement are clipped to this */
-    orient_real tau_bias_rest; /* s; time constant of the bias filter while at rest */
     /* in-motion bias: a Kalman filter on the inclination corrections (3 states, covariance bias_p) */
     orient_real bias_sigma_init;   /* rad/s; prior std of each bias component, also the ceiling its std grows to */
     orient_real bias_sigma_motion; /* rad/s; std the in-motion estimate settles at in a well-excited direction */
     orient_real tau_bias_motion; /* s; forgetting time: the settled filter's time constant in such a direction
                                   * (faster while the bias is uncertain: about tau * (sigma_motion/sigma_init)^2) */
     int bias_decim;            /* the in-motion bias update runs every bias_decim accelerometer samples */
-    orient_real bias_motion_noise; /* rad/s; disagreement level at which the measurement noise is doubled */
     orient_real bias_vertical_factor; /* weight of a pseudo-measurement that holds the world-vertical bias component
                                        * (relative to the horizontal ones); 0 = off */
-    orient_real tau_bias_var;  /* s; averaging time of that disagreement */
     /* in-motion gyro scale-factor and cross-axis estimation, in the in-motion bias loop; tau_scale 0 = off */
     orient_real tau_scale;     /* s; time constant of that loop (normalized: at rates well above scale_min_rate) */
     orient_real scale_clip;    /* the diagonal (scale-factor) elements of the correction matrix are clipped to +-this */
     orient_real cross_clip;    /* the off-diagonal (cross-axis) elements to +-this; 0 = scale factors only */
-    orient_real scale_min_rate; /* rad/s; rate whose squared size is added to the normalization (slow motion
-                                 * excites scale errors little, so it teaches little) */
     /* rest detection */
-    orient_real rest_tau;      /* s; low-pass of gyro and acc for rest detection */
     orient_real rest_th_gyr;   /* rad/s; deviation of the gyro from its low-pass below this counts as still */
     orient_real rest_th_acc;   /* m/s^2; same for the accelerometer */
-    orient_real rest_min_t;    /* s; still for this long = rest */
     orient_real rest_th_tilt;  /* rad; the filtered accelerometer turning more than this since the stillness began
                                 * ends it (a slowly starting rotation); 0 = off */
     /* magnetic disturbance rejection */
     orient_real mag_new_t;     /* s; a new homogeneous field (stable while turning, failing the tests against the
                                 * reference) seen this long becomes the reference; a heading innovation that stays
                                 * inconsistent this long while the field passes widens the heading variance */
-    orient_real mag_new_min_gyr;       /* rad/s; minimal rotation rate for counting mag_new_t */
     orient_real tau_mag_ref;   /* s; adaptation time constant of the reference norm/dip */
-    orient_real mag_period;    /* s; magnetometer samples closer than this to the last one used are skipped */
     /* online hard-iron estimation (a magnetized part that turns with the sensor); tau_hi 0 = off */
     orient_real tau_hi;        /* s; memory of the estimate (forgetting time constant) */
-    orient_real hi_pair_t;     /* s; spacing of the sample pairs that are compared */
-    orient_real hi_min_info;   /* minimum excitation (smallest eigenvalue bound of the normal matrix) */
-    orient_real hi_max;        /* uT; larger estimates are not applied (not a hard iron) */
-    orient_real hi_min;        /* uT; smaller estimates are not applied (below what the model resolves) */
-    orient_real hi_restart;    /* uT; a change of the applied estimate larger than this restarts the heading average */
     bool mag_delay_comp;       /* compensate the magnetometer's delay against the gyro (estimated with the hard iron) */
     /* s; delay of the gyro samples relative to the motion (e.g. the group delay of the sensor's digital
      * low-pass filter): the output is predicted that far ahead with the latest rate. 0 = none. */
     orient_real latency;
     /* noise figures for the uncertainty output (may come from a datasheet) */
     orient_real gyr_noise;     /* rad/s/sqrt(Hz) */
-    orient_real gyr_bias;      /* rad/s; std of the gyro's bias at power-on (prior of the vertical bias), also what
-                                * its variance grows back to without a heading reference */
     orient_real acc_dir_noise; /* rad, std of the filtered gravity direction */
     orient_real mag_noise;     /* relative (std / field norm) noise of one magnetometer sample */
     orient_real mag_floor;     /* rad; std of a clean field's heading error that is not white noise (residual soft
