@@ -3,7 +3,9 @@
 # As a library: add_subdirectory(orient) or find_package(orient) (installed by `cmake --install`), then link
 # orient::core, orient::protocol, orient::drivers; pkg-config: orient.pc. See docs/LIBRARY.md.
 cmake_minimum_required(VERSION 3.16)
-project(orient VERSION 0.1.0 LANGUAGES C)
+# The one version number of Orient is the VERSION file (also read by both Python distributions and the manifests).
+file(STRINGS "${CMAKE_CURRENT_SOURCE_DIR}/VERSION" ORIENT_VERSION_FILE LIMIT_COUNT 1)
+project(orient VERSION ${ORIENT_VERSION_FILE} LANGUAGES C)
 
 # Tests, benchmarks, -Werror and the Linux port are for Orient's own build; inside a parent project
 # (add_subdirectory, FetchContent) they default OFF. PROJECT_IS_TOP_LEVEL needs CMake 3.21, hence the comparison.

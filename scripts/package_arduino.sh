@@ -13,8 +13,8 @@
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 out=${1:?usage: package_arduino.sh OUT_DIR}
-version=$(sed -n 's/^project(orient VERSION \([0-9][0-9.]*\).*/\1/p' "$root/CMakeLists.txt")
-[ -n "$version" ] || { echo "package_arduino.sh: no project(orient VERSION ...) in CMakeLists.txt" >&2; exit 1; }
+version=$(head -n1 "$root/VERSION")
+[ -n "$version" ] || { echo "package_arduino.sh: no version in VERSION" >&2; exit 1; }
 pver=$(sed -n 's/^version=//p' "$root/examples/arduino/library.properties")
 [ "$pver" = "$version" ] || { echo "package_arduino.sh: library.properties version $pver != CMakeLists.txt $version" >&2; exit 1; }
 IFS=. read -r major minor patch <<<"$version"

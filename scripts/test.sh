@@ -31,7 +31,7 @@ echo "== Fuzzing: trace reader, frame decoder, command parser (bounded run) =="
 bash tests/fuzz/run.sh "${ORIENT_FUZZ_SECONDS:-15}"
 
 echo "== Cross-builds: aarch64 and armhf (C tests under qemu-user), Cortex-M4F size =="
-cross=(gcc-aarch64-linux-gnu gcc-arm-linux-gnueabihf gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-user file)
+cross=(gcc-aarch64-linux-gnu gcc-arm-linux-gnueabihf gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-user qemu-system-arm file)
 missing=()
 for p in "${cross[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -1,12 +1,12 @@
 # SPDX-License-Identifier: MIT
 # Zephyr build of Orient (zephyr/module.yml): the core, and with CONFIG_ORIENT_PROTOCOL / CONFIG_ORIENT_DRIVERS the
 # protocol and the drivers, as one Zephyr library. The same sources and headers as the CMake build; orient/version.h
-# is generated from the top-level project(VERSION) the same way.
+# is generated from the VERSION file the same way.
 if(CONFIG_ORIENT)
   set(ORIENT_ROOT ${CMAKE_CURRENT_LIST_DIR}/..)
-  file(READ ${ORIENT_ROOT}/CMakeLists.txt _orient_top)
-  if(NOT _orient_top MATCHES "project\\(orient VERSION ([0-9]+)\\.([0-9]+)\\.([0-9]+)")
-    message(FATAL_ERROR "orient: no project(orient VERSION x.y.z) in ${ORIENT_ROOT}/CMakeLists.txt")
+  file(STRINGS ${ORIENT_ROOT}/VERSION _orient_version LIMIT_COUNT 1)
+  if(NOT _orient_version MATCHES "^([0-9]+)\\.([0-9]+)\\.([0-9]+)$")
+    message(FATAL_ERROR "orient: no x.y.z version in ${ORIENT_ROOT}/VERSION")
   endif()
   set(PROJECT_VERSION_MAJOR ${CMAKE_MATCH_1})
   set(PROJECT_VERSION_MINOR ${CMAKE_MATCH_2})

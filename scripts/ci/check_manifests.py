@@ -2,7 +2,7 @@
 # SPDX-License-Identifier: MIT
 """Well-formedness of Orient's library manifests (run by scripts/ci/library.sh; exit 1 naming every problem).
 
-library.json (PlatformIO)           JSON; required keys; version = project(VERSION); license MIT; srcDir, includeDir,
+library.json (PlatformIO)           JSON; required keys; version = the VERSION file; license MIT; srcDir, includeDir,
                                     the -I flags and every "+<...>" source filter name existing paths / files.
 examples/arduino/library.properties key=value lines; the keys of the Arduino library specification (1.5 format);
                                     version; category from the specification's list; includes found in the package
@@ -25,10 +25,10 @@ def problem(where, what):
 
 
 def project_version():
-    with open(os.path.join(ROOT, "CMakeLists.txt"), encoding="utf-8") as f:
-        m = re.search(r"project\(orient VERSION (\d+\.\d+\.\d+)", f.read())
+    with open(os.path.join(ROOT, "VERSION"), encoding="utf-8") as f:
+        m = re.fullmatch(r"(\d+\.\d+\.\d+)\s*", f.read())
     if not m:
-        sys.exit("check_manifests: no project(orient VERSION x.y.z) in CMakeLists.txt")
+        sys.exit("check_manifests: VERSION does not hold one x.y.z version")
     return m.group(1)
 
 

@@ -61,7 +61,7 @@ done
 [ ! -e "$prefix/include/crc32.h" ] && [ ! -e "$prefix/include/bus.h" ] || fail "generic header names at the top of include/"
 grep -q "^ExecStart=$prefix/bin/orientd " "$prefix/lib/systemd/system/orientd.service" \
   || fail "the installed unit's ExecStart does not name $prefix/bin/orientd"
-"$prefix/bin/orientd" --version | grep -q "^orientd $(sed -n 's/^project(orient VERSION \([0-9.]*\).*/\1/p' CMakeLists.txt) " \
+"$prefix/bin/orientd" --version | grep -q "^orientd $(cat VERSION) " \
   || fail "installed orientd --version does not report the project version"
 echo "   installed: $(cd "$prefix" && find . -type f | wc -l) files under the prefix"
 

@@ -43,8 +43,8 @@ def test_version_is_one_number_from_one_place():
     m = re.search(r"project\(\s*orient\s+VERSION\s+(\S+)", cmake)
     assert m, "no project(orient VERSION ...) in CMakeLists.txt"
     reads = re.search(r'file\(STRINGS\s+"\$\{CMAKE_CURRENT_SOURCE_DIR\}/VERSION"\s+(\w+)', cmake)
-    assert m.group(1) == VERSION or (reads and m.group(1) == "${" + reads.group(1) + "}"), \
-        f"CMakeLists.txt project() has version {m.group(1)}, VERSION says {VERSION}"
+    assert reads and m.group(1) == "${" + reads.group(1) + "}", \
+        f"CMakeLists.txt project() has its own version {m.group(1)} instead of reading VERSION"
 
 
 def test_distribution_names_and_metadata():
