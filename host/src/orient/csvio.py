@@ -28,6 +28,7 @@ from __future__ import annotations
 import io
 import math
 import os
+import sys
 from collections import deque
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
@@ -41,7 +42,7 @@ CHUNK_BYTES = 2 << 20
 """Bytes of whole lines parsed at a time (small enough for the temporaries to stay in cache; they are about
 12x this)."""
 
-PARSE_BATCH = 1 << 16
+PARSE_BATCH = 1 << 14
 """Fields given to :func:`parse_numbers` at a time: its temporaries (about 60 bytes a field) then fit in a CPU
 cache, which makes it twice as fast as on a whole block."""
 
@@ -96,6 +97,7 @@ _S8, _S16, _S32, _S56 = np.uint64(8), np.uint64(16), np.uint64(32), np.uint64(56
 _E8 = np.uint64(10 ** 8)
 PAD = 16  # bytes of padding before and after a chunk, so 16-byte gathers never leave the buffer
 _PADDING = bytes(PAD)
+_BLANK = frozenset(b" \t\r\n\x0b\x0c")  # what bytes.rstrip() strips
 _NL_PADDING = b"\n" + bytes(PAD)
 
 
@@ -358,6 +360,34 @@ def _check_utf8(block: bytes, name: str, first_line: int) -> None:
             raise CsvError(f"{name}:{line}: not UTF-8 text ({e.reason})") from None
 
 
+_TUNED = False
+
+
+def _tune_allocator() -> None:
+    """Once per process, on glibc: keep freed blocks of up to 16 MiB in the heap (mallopt M_MMAP_THRESHOLD 16 MiB,
+    M_TRIM_THRESHOLD 32 MiB) instead of returning each block's temporaries to the system and faulting them in
+    again for the next block -- a page fault per 4 KiB, which took a third of the time of reading a large file here
+    (1 M rows: 180k faults, 0.8 s; tuned: 16k, 0.1 s). The defaults adapt up to that anyway, but only after many
+    frees. ``ORIENT_MALLOPT=0`` leaves the allocator alone."""
+    global _TUNED
+    if _TUNED:
+        return
+    _TUNED = True
+    if os.environ.get("ORIENT_MALLOPT", "1") == "0" or not sys.platform.startswith("linux"):
+        return
+    try:
+        import ctypes
+        import ctypes.util
+
+        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6")
+        mallopt = libc.mallopt
+    except (OSError, AttributeError):
+        return  # not glibc (musl has no mallopt): nothing to tune
+    M_TRIM_THRESHOLD, M_MMAP_THRESHOLD = -1, -3
+    mallopt(M_MMAP_THRESHOLD, 16 << 20)
+    mallopt(M_TRIM_THRESHOLD, 32 << 20)
+
+
 def read_table(path_or_file: PathOrFile, *, name: Optional[str] = None,
                header_check: Optional[Callable[[Table], None]] = None,
                want: Optional[Callable[[List[str]], Sequence[str]]] = None,
@@ -377,6 +407,8 @@ def read_table(path_or_file: PathOrFile, *, name: Optional[str] = None,
     names) stores kept columns side by side in one (N, k) array per group (``Table.groups``; the columns are views).
     """
     src = _Source(path_or_file, name)
+    if src.size is None or src.size > 8 * chunk_bytes:
+        _tune_allocator()
     try:
         return _read(src, header_check, want, strict, check, keep, progress, what, groups, chunk_bytes)
     finally:
@@ -457,7 +489,7 @@ def _read(src: _Source, header_check, want, strict, check, keep, progress, what,
     pool = ThreadPoolExecutor(workers) if workers > 1 and big else None
     queue: Deque = deque()
 
-    def submit(body: bytes, first: int, nrows: int):
+    def submit(body, first: int, nrows: int):
         args = (b"".join((_PADDING, body, _NL_PADDING)), first, nrows, ncol, header, names, cols, strict_set,
                 text_cols, name)
         return pool.submit(_parse_block, *args) if pool is not None else _parse_block(*args)
@@ -483,19 +515,29 @@ def _read(src: _Source, header_check, want, strict, check, keep, progress, what,
                     break
                 done_bytes += len(more)
                 pending += more
+            # The block is pending[:cut] (whole lines), used in place: one copy of it is made (padded, for the
+            # parser), none for slicing or stripping.
             if at_eof:
-                block, pending = _normalize(pending), b""
+                cut, rest = len(pending), b""
             else:
                 cut = pending.rfind(b"\n") + 1
                 if cut == 0:
                     need_more = True
                     continue
-                block, pending = _normalize(pending[:cut]), pending[cut:]
-            body = block.rstrip()
-            if body:
-                _check_utf8(body, name, line_no)
-                nrows = body.count(b"\n") + 1
-                queue.append((submit(body, line_no, nrows), line_no, done_bytes - len(pending)))
+                rest = pending[cut:]
+            block = pending
+            if b"\r" in block:
+                block = _normalize(block[:cut])
+                cut = len(block)
+            pending = rest
+            end = cut
+            while end and block[end - 1] in _BLANK:
+                end -= 1
+            if end:
+                if not block.isascii():
+                    _check_utf8(block[:end], name, line_no)
+                nrows = block.count(b"\n", 0, end) + 1
+                queue.append((submit(memoryview(block)[:end], line_no, nrows), line_no, done_bytes - len(pending)))
                 line_no += nrows
                 while len(queue) > (workers if pool is not None else 0):
                     finish(queue.popleft())
@@ -503,11 +545,12 @@ def _read(src: _Source, header_check, want, strict, check, keep, progress, what,
                 break
             # Blank lines at the end of a block: an error only if more data follows them, so they go back in
             # front of the rest (the next block then starts with them and the row pass names the first one).
-            tail = block[len(body):]
-            held = tail[tail.find(b"\n") + 1:] if body else tail
+            tail = block[end:cut]
+            held = tail[tail.find(b"\n") + 1:] if end else tail
+            del block
             if held:
                 pending = held + pending
-                need_more = not body  # a block of blank lines only: read on, or this would never end
+                need_more = not end  # a block of blank lines only: read on, or this would never end
         while queue:
             finish(queue.popleft())
     finally:
