@@ -69,10 +69,11 @@ void ahrs_incl_update(orient_ahrs *e, orient_vec3 acc, orient_real dt)
     }
     /* inclination variance: relaxes (with the filter's gain) to the filtered direction's noise plus what the
      * non-gravity accelerations leave in the average: their low-passed squared direction deviation from the
-     * vertical (a6: the sample in the 6D frame) times the fraction an average over the filter's window keeps of
+     * filtered vertical (|sin| of the angle between the sample and the filtered vector, in frame I) times the fraction an average over the filter's window keeps of
      * accelerations correlated over about INCL_CORR_T (human motion: ~1 s), INCL_CORR_T / (2 tau) */
-    orient_vec3 a6 = orient_quat_rotate(in->a, ai);
-    orient_real dev2 = (a6.x * a6.x + a6.y * a6.y) / (n * n);
+    orient_vec3 cr = orient_vec3_cross(ai, in->lp);
+    orient_real l2 = orient_vec3_dot(in->lp, in->lp);
+    orient_real dev2 = l2 > ORIENT_R(0.0) ? orient_vec3_dot(cr, cr) / (n * n * l2) : ORIENT_R(0.0);
     in->dev2 += k * (dev2 - in->dev2);
     orient_real keep = INCL_CORR_T / (2 * tau + INCL_CORR_T);
     in->var += k * (s->acc_dir_noise * s->acc_dir_noise + keep * in->dev2 - in->var);
