@@ -272,6 +272,7 @@ class Chunk:
     _index: Dict[str, int] = field(default_factory=dict)  # column name -> header index
     _data: bytes = b""
     _ends: Optional[np.ndarray] = None  # (rows, ncol) separator positions
+    maybe_inf: bool = True              # False: every value came from the vectorized parsers (finite or NaN)
 
     def __len__(self) -> int:
         return 0 if self._ends is None else int(self._ends.shape[0])
@@ -497,10 +498,10 @@ def _read(src: _Source, header_check, want, strict, check, keep, progress, what,
     def finish(item) -> None:
         nonlocal rows_total
         job, first, done = item
-        vals, nrows, ends, data = job.result() if pool is not None else job
+        vals, nrows, ends, data, matrix, maybe_inf = job.result() if pool is not None else job
         if check is not None:
-            check(Chunk(name, first, vals, seen, data, ends))
-        store.add(vals, nrows, len(data))
+            check(Chunk(name, first, vals, seen, data, ends, maybe_inf))
+        store.add(matrix, names, nrows, len(data))
         rows_total += nrows
         if progress is not None:
             progress(done, src.size)
@@ -594,7 +595,9 @@ class _Store:
         self.arrays = new
         self.cap = cap
 
-    def add(self, vals: Dict[str, np.ndarray], nrows: int, nbytes: int) -> None:
+    def add(self, matrix: np.ndarray, order: List[str], nrows: int, nbytes: int) -> None:
+        """Store a block's parsed (rows, len(order)) values; a group's columns, adjacent in the file as they
+        usually are, go in one copy."""
         self.bytes_done += nbytes
         if self.n + nrows > self.cap:
             if self.cap == 0 and self.size:
@@ -603,14 +606,16 @@ class _Store:
                 est = int(self.cap * 1.5)
             self._alloc(max(est, self.n + nrows))
         n0, n1 = self.n, self.n + nrows
-        for c in self.names:
-            if c not in vals:
-                continue
-            if c in self.where:
-                g, k = self.where[c]
-                self.arrays[g][n0:n1, k] = vals[c]
+        pos = {c: m for m, c in enumerate(order)}
+        for g, cols in self.groups.items():
+            ix = [pos[c] for c in cols]
+            if ix == list(range(ix[0], ix[0] + len(ix))):
+                self.arrays[g][n0:n1] = matrix[:, ix[0]:ix[0] + len(ix)]
             else:
-                self.arrays[c][n0:n1] = vals[c]
+                self.arrays[g][n0:n1] = matrix[:, ix]
+        for c in self.names:
+            if c not in self.where:
+                self.arrays[c][n0:n1] = matrix[:, pos[c]]
         self.n = n1
 
     def result(self, text_cols: set) -> Tuple[Dict[str, np.ndarray], Dict[str, np.ndarray]]:
@@ -643,7 +648,7 @@ def _parse_block(data: bytes, first_line: int, nrows: int, ncol: int, header: Li
     del sep
     k = len(cols)
     if k == 0:
-        return {}, nrows, ends, data
+        return {}, nrows, ends, data, np.zeros((nrows, 0)), False
     e = ends[:, cols]
     s = np.empty_like(e)
     for m, j in enumerate(cols):
@@ -688,7 +693,8 @@ def _parse_block(data: bytes, first_line: int, nrows: int, ncol: int, header: Li
                 raise CsvError(f"{name}:{first_line + r}: column '{c}': {raw!r} is not a number")
             text_cols.add(c)
     vals = vals.reshape(nrows, k)
-    return {c: vals[:, m] for m, c in enumerate(names)}, nrows, ends, data  # views: the store copies them
+    # views: the store copies them; only float() (the slow fields) can give an infinite value
+    return {c: vals[:, m] for m, c in enumerate(names)}, nrows, ends, data, vals, bool(len(slow))
 
 
 def _row_by_row(data: bytes, first_line: int, ncol: int, header: List[str], name: str, strict: set) -> None:

@@ -190,7 +190,7 @@ class _TraceChecks:
         if n == 0:
             return
         problems: List[tuple] = []
-        for c, a in v.items():
+        for c, a in (v.items() if ch.maybe_inf else ()):
             bad = np.flatnonzero(np.isinf(a))
             if bad.size:
                 problems.append((int(bad[0]), 0, f"column '{c}': infinite value '{ch.raw(int(bad[0]), ch.col(c))}'"))
