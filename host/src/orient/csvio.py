@@ -649,17 +649,24 @@ def _parse_block(data: bytes, first_line: int, nrows: int, ncol: int, header: Li
     k = len(cols)
     if k == 0:
         return {}, nrows, ends, data, np.zeros((nrows, 0)), False
-    e = ends[:, cols]
-    s = np.empty_like(e)
-    for m, j in enumerate(cols):
-        if j == 0:
-            s[0, m] = PAD
-            s[1:, m] = ends[:-1, -1] + 1
-        else:
-            s[:, m] = ends[:, j - 1] + 1
-    lengths = (e - s).ravel()
-    starts = s.ravel()
-    del s, e
+    if k == ncol:  # every column (a trace with only its own columns): the fields are the separators' gaps
+        flat = ends.reshape(-1)
+        starts = np.empty(len(flat), dtype=np.int32)
+        starts[0] = PAD
+        np.add(flat[:-1], 1, out=starts[1:])
+        lengths = flat - starts
+    else:
+        e = ends[:, cols]
+        s = np.empty_like(e)
+        for m, j in enumerate(cols):
+            if j == 0:
+                s[0, m] = PAD
+                s[1:, m] = ends[:-1, -1] + 1
+            else:
+                s[:, m] = ends[:, j - 1] + 1
+        lengths = (e - s).ravel()
+        starts = s.ravel()
+        del s, e
     vals = np.empty(len(starts))
     slows = []
     for b0 in range(0, len(starts), PARSE_BATCH):  # batches whose temporaries stay in the CPU's cache
