@@ -50,4 +50,4 @@ def host_requirements(version: str, here: Path) -> list:
 
 VERSION = read_version(HERE)
 setup(version=VERSION,
-      install_requires=host_requirements(VERSION, HERE) + ["numpy>=1.22", "scipy>=1.7", "h5py>=3.0"])
+      install_requires=host_requirements(VERSION, HERE) + ["numpy>=1.22", "scipy>=1.7", "h5py>=3.0", "tqdm>=4.60"])

@@ -5,7 +5,7 @@ One rule for every command: a bar goes to stderr only when stderr is a terminal 
 ``--quiet``; it appears only once a job has run for ``DELAY_S`` (short jobs print nothing), and it is erased when
 the job ends, so what a command prints is the same with or without it. Setting ``ORIENT_PROGRESS=0`` turns bars off,
 ``ORIENT_PROGRESS=1`` forces them on (e.g. to see them under a pager). Bars are drawn by tqdm when it is installed
-(a dependency of both packages); without it a plain one-line bar is drawn.
+(a dependency of the simulator and of the host's [plot] extra); without it a plain one-line bar is drawn.
 
     with bar(total=n, desc="simulating", quiet=args.quiet) as b:
         for chunk in ...:
