@@ -57,7 +57,7 @@ def test_distribution_names_and_metadata():
         assert any(d.startswith("matplotlib") for d in p["optional-dependencies"]["plot"])
     # a headless board needs numpy, pyserial, smbus2: matplotlib is only the [plot] extra
     assert not any(d.startswith("matplotlib") for d in host["dependencies"])
-    assert {re.split(r"[<>=!~ ]", d)[0] for d in host["dependencies"]} >= {"numpy", "pyserial", "smbus2"}
+    assert {re.split(r"[<>=!~ ]", d)[0] for d in host["dependencies"]} == {"numpy", "pyserial", "smbus2"}
     assert "dependencies" in sim["dynamic"]  # orient-imu with a version bound: sim/setup.py
     setup = (REPO / "sim" / "setup.py").read_text()
     assert 'f"orient-imu>={version},<{upper}"' in setup and "orient-imu @ " in setup
