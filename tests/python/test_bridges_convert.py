@@ -11,7 +11,7 @@ import pytest
 
 from orient import protocol as P
 from orient.cli import main
-from orient.estimate import read_estimate
+from orient.evalfiles import read_estimate
 from orient.rotation import quat_from_rpy
 
 N = 240

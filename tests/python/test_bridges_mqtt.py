@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 
 from orient import protocol as P
-from orient.estimate import read_estimate
+from orient.evalfiles import read_estimate
 from orient.rotation import quat_from_rpy
 
 MOSQUITTO = shutil.which("mosquitto") or next(

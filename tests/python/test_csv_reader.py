@@ -228,10 +228,10 @@ def test_read_log_columns_groups_and_errors(tmp_path):
 def test_estimate_reader_is_read_log():
     import importlib
 
-    estimate = importlib.import_module("orient.estimate")  # (orient.estimate, the attribute, is the function)
+    estimate = importlib.import_module("orient.evalfiles")
 
     assert estimate.EstimateError is TraceError
-    assert estimate.read_estimate.__module__ == "orient.estimate"
+    assert estimate.read_estimate.__module__ == "orient.evalfiles"
 
 
 def test_large_file_smoke(tmp_path):

@@ -67,7 +67,7 @@ def test_bad_port_is_a_clear_error(tmp_path, capsys):
 
 
 def _read_log(path):
-    from orient.estimate import read_estimate
+    from orient.evalfiles import read_estimate
     from orient.trace import read_trace
 
     return read_estimate(path), read_trace(path)

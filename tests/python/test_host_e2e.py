@@ -105,7 +105,7 @@ def test_orientd_sim_over_pty_logged_matches_truth(tmp_path):
     assert out.exists() and not Path(str(out) + ".part").exists()
     assert out.read_text().endswith("\n")
 
-    from orient.estimate import evaluate_files, read_estimate
+    from orient.evalfiles import evaluate_files, read_estimate
     from orient.trace import read_trace
 
     est = read_estimate(str(out))

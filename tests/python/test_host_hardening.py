@@ -319,7 +319,7 @@ def test_nan_inf_zero_quaternion_rows_are_flagged_not_made_up(tmp_path, capsys):
     # plot and eval read the whole log.
     png = tmp_path / "bad.png"
     assert main(["plot", str(out), "-o", str(png)]) == 0 and png.stat().st_size > 1000
-    from orient.estimate import read_estimate
+    from orient.evalfiles import read_estimate
 
     assert np.isfinite(read_estimate(str(out)).q).all(axis=1).sum() == 95
     # listen: empty fields, never angles of an identity it made up.

@@ -151,13 +151,12 @@ def test_estimate_equals_replay(tmp_path, mode):
     bad = orient.estimator.FLAGS["BAD_INPUT"]
     assert all(est.flags[i] & bad for i in (40, 41, 700))
     assert est.flags[1800] & orient.estimator.FLAGS["GAP"]
-    # the one-call form is the same computation, also once the submodule orient.estimate (estimate files, same
-    # name) has been imported
-    assert np.array_equal(orient.estimate(tr.t, tr.gyr, tr.acc, tr.mag, mode=mode), q)
-    from orient.estimate import read_estimate  # noqa: F401
+    # the one-call form is the same computation, also after every submodule of the package has been imported
+    # (none of them shadows the function)
+    import orient.cli  # noqa: F401
+    import orient.evalfiles  # noqa: F401
 
     assert np.array_equal(orient.estimate(tr.t, tr.gyr, tr.acc, tr.mag, mode=mode), q)
-    assert callable(orient.estimate.read_estimate)
 
 
 @needs_orientd

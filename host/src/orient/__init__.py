@@ -16,8 +16,6 @@ Names are resolved on first use, so ``import orient`` stays cheap (numpy is not 
 ``orient.rotation`` (numpy twin of the firmware's rotation core), ``orient.evaluate`` (BROAD error metrics),
 ``orient.trace`` (trace files), ``orient.estimator`` (the C estimator), ``orient.cli`` (the ``orient`` command).
 """
-import sys
-import types
 from typing import Any, List
 
 __all__ = ["__version__", "read_trace", "read_log", "TraceError", "Estimator", "estimate", "EstimatorUnavailable"]
@@ -54,27 +52,6 @@ def estimate(t: Any, gyr: Any, acc: Any = None, mag: Any = None, mode: str = "9d
     from orient.estimator import estimate as run
 
     return run(t, gyr, acc, mag, mode, **kwargs)
-
-
-class _CallableModule(types.ModuleType):
-    """The submodule ``orient.estimate`` (estimate files, ``orient eval``) shares its name with the API function
-    ``orient.estimate``; importing it rebinds the package attribute to the module, so the module is made
-    callable as that function and both uses keep working."""
-
-    def __call__(self, *args: Any, **kwargs: Any) -> Any:
-        from orient.estimator import estimate as run
-
-        return run(*args, **kwargs)
-
-
-class _Package(types.ModuleType):
-    def __setattr__(self, name: str, value: Any) -> None:
-        if name == "estimate" and type(value) is types.ModuleType:
-            value.__class__ = _CallableModule
-        super().__setattr__(name, value)
-
-
-sys.modules[__name__].__class__ = _Package
 
 
 def __getattr__(name: str) -> Any:

@@ -133,7 +133,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("eval", help="error against truth",
                        description="Total, heading and inclination RMSE (BROAD definitions, orient.evaluate) of an "
                                    "estimate (orient log CSV or orientd --replay output) against a trace's truth, "
-                                   "matched by nearest time (see orient.estimate).")
+                                   "matched by nearest time (see orient.evalfiles).")
     p.add_argument("estimate")
     p.add_argument("trace")
     p.add_argument("-o", "--output", help="error-over-time plot (.png or .svg)")
@@ -272,7 +272,7 @@ def _run(args) -> int:
             print(f"{dev}\t{desc}\t{hwid}")
         return 0
     if cmd == "eval":
-        from orient.estimate import run_eval
+        from orient.evalfiles import run_eval
 
         return run_eval(args.estimate, args.trace, args.output, args.align, args.tol, args.offset, quiet=args.quiet)
     if cmd == "smooth":

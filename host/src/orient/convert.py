@@ -31,7 +31,7 @@ from typing import Dict, List, Optional
 
 import numpy as np
 
-from orient.estimate import EstimateError, read_estimate
+from orient.evalfiles import EstimateError, read_estimate
 
 FORMATS = ("mcap", "ros2")
 WORLD_FRAME = "world"

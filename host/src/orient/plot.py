@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: MIT
 """``orient plot``: quaternion components, Euler angles and a 3-D view of the body axes, offline or live.
 
-Offline (``orient plot FILE.csv -o out.png|svg``) reads any estimate file (orient.estimate: an ``orient log``, an
+Offline (``orient plot FILE.csv -o out.png|svg``) reads any estimate file (orient.evalfiles: an ``orient log``, an
 ``orientd --replay`` output, a trace with truth). Live (``orient plot --port P``) decodes in a reader thread into a
 ring buffer and redraws at screen rate with blitting, so 1 kHz input never backs up; the plot shows the last
 ``--window`` seconds against time relative to now (static axes, which is what makes blitting possible). Without a
@@ -241,7 +241,7 @@ def run_plot_file(path: str, out: Optional[str], size_px: tuple = (1200, 800), q
 
 
 def plot_errors(r, out: str, title: str = "", size_px: tuple = (1200, 600)) -> None:
-    """Error over time (total, heading, inclination, deg) of an orient.estimate.EvalResult."""
+    """Error over time (total, heading, inclination, deg) of an orient.evalfiles.EvalResult."""
     plt = _mpl(True)
     fig = plt.figure(figsize=(size_px[0] / DPI, size_px[1] / DPI), dpi=DPI)
     ax = fig.add_subplot(1, 1, 1)

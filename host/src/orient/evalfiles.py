@@ -1,5 +1,6 @@
 # SPDX-License-Identifier: MIT
-"""Orientation estimate files and their evaluation against a trace's truth (``orient eval``).
+"""Orientation estimate files and their evaluation against a trace's truth (``orient eval``). (Not named
+``orient.estimate``: that is the API function that runs the estimator.)
 
 An *estimate file* is CSV with a header row holding at least ``t,qw,qx,qy,qz`` (scalar first, body->world ENU),
 columns found by name, ``#`` lines before the header ignored, empty fields = no estimate at that row. Both the
