@@ -274,15 +274,15 @@ uint32_t orient_ahrs_update_dt(orient_ahrs *ahrs, orient_real dt, orient_vec3 gy
 
 orient_quat orient_ahrs_quat(const orient_ahrs *ahrs)
 {
-    orient_quat q = orient_quat_mul(ahrs->incl.a, ahrs->sd.g);
+    orient_quat q = ahrs_qmul(&ahrs->incl.a, &ahrs->sd.g);
     if (ahrs->mode == ORIENT_MODE_9D) {
-        q = orient_quat_mul(ahrs->head.h, q);
+        q = ahrs_qmul(&ahrs->head.h, &q);
     }
     if (ahrs->s.latency > ORIENT_R(0.0)) {
         /* predict the output over the sensor's delay with the latest rate (the state itself is not changed) */
         q = orient_quat_mul(q, orient_quat_exp(orient_vec3_scale(ahrs->sd.last_w, ahrs->s.latency)));
     }
-    return orient_quat_normalize(q);
+    return ahrs_quat_renorm(q);
 }
 
 orient_vec3 orient_ahrs_bias(const orient_ahrs *ahrs)

@@ -52,7 +52,11 @@ void ahrs_incl_update(orient_ahrs *e, orient_vec3 acc, orient_real dt)
     in->lp = orient_vec3_add(in->lp, orient_vec3_scale(orient_vec3_sub(in->lp1, in->lp), k));
 
     /* rotate a so that the filtered gravity points up: shortest rotation v -> (0, 0, 1) */
-    orient_vec3 v = orient_vec3_normalize(orient_quat_rotate(in->a, in->lp));
+    orient_vec3 u = orient_quat_rotate(in->a, in->lp);
+    orient_real u2 = orient_vec3_dot(u, u);
+    orient_vec3 v = u2 > ORIENT_EPSILON && u2 < ORIENT_R(1.0) / ORIENT_EPSILON
+                        ? orient_vec3_scale(u, ORIENT_R(1.0) / orient_sqrt(u2))
+                        : orient_vec3_normalize(u); /* the general way for tiny or huge vectors */
     orient_quat c;
     orient_real cw2 = (v.z + ORIENT_R(1.0)) / 2;
     if (cw2 > ORIENT_EPSILON) {
@@ -62,7 +66,7 @@ void ahrs_incl_update(orient_ahrs *e, orient_vec3 acc, orient_real dt)
     } else {
         c = orient_quat_make(0, 1, 0, 0); /* upside down: any horizontal axis */
     }
-    in->a = orient_quat_normalize(orient_quat_mul(c, in->a));
+    in->a = ahrs_quat_renorm(ahrs_qmul(&c, &in->a)); /* c is a unit quaternion: |a| stays 1 to rounding */
 
     if (s->tau_bias_motion > ORIENT_R(0.0) && warm) {
         ahrs_bias_motion_update(e, c, dt);

@@ -20,6 +20,7 @@
 #include <stddef.h>
 
 #include "orient/ahrs.h"
+#include "orient/quat.h"
 
 /* Fixed model constants (settings before issue 10; none depends on the sensor or was fitted to one dataset
  * alone; the values are the old defaults) */
@@ -28,6 +29,10 @@
 #define AHRS_BIAS_MOTION_NOISE ORIENT_R(0.01)
 /* rad/s; rate added to the scale loop's normalization (slow motion teaches little) */
 #define AHRS_SCALE_MIN_RATE ORIENT_R(2.6)
+/* s; the in-motion bias loop runs every bias_decim samples and at most this often (its low-pass spans seconds) */
+#ifndef AHRS_BIAS_PERIOD
+#define AHRS_BIAS_PERIOD ORIENT_R(0.05)
+#endif
 #define AHRS_TAU_BIAS_REST ORIENT_R(10.0) /* s; slowest time constant of the bias filter at rest */
 #define AHRS_REST_TAU ORIENT_R(0.1) /* s; low-pass of gyro and accelerometer for rest detection */
 #define AHRS_REST_MIN_T ORIENT_R(0.5) /* s; still this long = rest (also the bias snapshot interval) */
@@ -52,6 +57,32 @@ static inline orient_real ahrs_gain(orient_real dt, orient_real tau)
 static inline orient_real ahrs_clamp(orient_real x, orient_real lim)
 {
     return x > lim ? lim : (x < -lim ? -lim : x);
+}
+
+/* a (x) b from memory, component by component (the hot path's products: the same as orient_quat_mul, without
+ * passing the quaternions in packed registers, which costs more shuffles than the product itself) */
+static inline orient_quat ahrs_qmul(const orient_quat *pa, const orient_quat *pb)
+{
+    const orient_real aw = pa->w, ax = pa->x, ay = pa->y, az = pa->z;
+    const orient_real bw = pb->w, bx = pb->x, by = pb->y, bz = pb->z;
+    orient_quat r;
+    r.w = aw * bw - ax * bx - ay * by - az * bz;
+    r.x = aw * bx + ax * bw + ay * bz - az * by;
+    r.y = aw * by - ax * bz + ay * bw + az * bx;
+    r.z = aw * bz + ax * by - ay * bx + az * bw;
+    return r;
+}
+
+/* q / |q| for a product of unit quaternions (|q|^2 - 1 within a few rounding errors): one Newton step for
+ * 1/sqrt(|q|^2) about 1, error 3 d^2 / 8 below the rounding; anything else goes the general way */
+static inline orient_quat ahrs_quat_renorm(orient_quat q)
+{
+    orient_real d = q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z - ORIENT_R(1.0);
+    if (orient_fabs(d) < ORIENT_SQRT_EPSILON) {
+        orient_real f = ORIENT_R(1.0) - ORIENT_R(0.5) * d;
+        return orient_quat_make(q.w * f, q.x * f, q.y * f, q.z * f);
+    }
+    return orient_quat_normalize(q);
 }
 
 /* rotation matrix (row-major) of a unit quaternion */

@@ -43,9 +43,24 @@ void ahrs_strapdown_integrate(orient_ahrs *e, orient_vec3 w, orient_real dt)
         break;
     }
     case ORIENT_INTEGRATOR_EXP:
-    default:
-        sd->g = orient_quat_integrate(sd->g, w, dt);
+    default: {
+        /* orient_quat_integrate's exp map inline: below 0.2 rad per step cos(th/2) and sin(th/2)/th by their series
+         * to th^4 (the first dropped terms th^6/46080 and th^6/645120: below 1.5e-9), a Newton-step
+         * renormalization; larger steps (or non-finite ones) go the general way */
+        orient_real th2 = th.x * th.x + th.y * th.y + th.z * th.z;
+        if (th2 < ORIENT_R(0.04)) {
+            orient_quat p;
+            p.w = ORIENT_R(1.0) - th2 * (ORIENT_R(0.125) - th2 * (ORIENT_R(1.0) / ORIENT_R(384.0)));
+            orient_real k = ORIENT_R(0.5) - th2 * (ORIENT_R(1.0) / ORIENT_R(48.0) - th2 * (ORIENT_R(1.0) / ORIENT_R(3840.0)));
+            p.x = k * th.x;
+            p.y = k * th.y;
+            p.z = k * th.z;
+            sd->g = ahrs_quat_renorm(ahrs_qmul(&sd->g, &p));
+        } else {
+            sd->g = orient_quat_integrate(sd->g, w, dt);
+        }
         break;
+    }
     }
     sd->prev_dtheta = th;
 }
