@@ -305,11 +305,16 @@ void orient_ahrs_uncertainty(const orient_ahrs *ahrs, orient_real *incl_std, ori
         *incl_std = orient_sqrt(v < lim ? v : lim);
     }
     if (heading_std) {
-        /* the filter's variance, plus in 9D the floor of a real field's correlated heading errors; without a
-         * magnetometer the heading is only relative to the start: what has accumulated */
-        orient_real v = ahrs->head.var;
-        if (ahrs->mode == ORIENT_MODE_9D && ahrs->head.n > 0) {
-            v += ahrs->s.mag_floor * ahrs->s.mag_floor;
+        /* the filter's variance; in 9D also P_dd predicted to now (the filter predicts at magnetometer samples),
+         * the inclination error seen through the dip at the last field sample (correlated over the inclination
+         * filter's time, so not averaged away by the heading filter) and the heading error the accepted
+         * innovations show beyond their white noise. Without a magnetometer the heading is only relative to the
+         * start: what has accumulated */
+        const orient_ahrs_heading_state *hd = &ahrs->head;
+        orient_real v = hd->var;
+        if (ahrs->mode == ORIENT_MODE_9D && hd->n > 0) {
+            orient_real t = hd->since;
+            v += t * (t * hd->pvv - 2 * hd->pdv) + hd->vt + (hd->e2 > ORIENT_R(0.0) ? hd->e2 : ORIENT_R(0.0));
         }
         *heading_std = orient_sqrt(v < lim ? v : lim);
     }

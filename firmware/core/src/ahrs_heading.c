@@ -43,6 +43,8 @@ void ahrs_heading_init(orient_ahrs *e)
     hd->cand_dip = 0;
     hd->cand_t = 0;
     hd->incons_t = 0;
+    hd->e2 = 0;
+    hd->vt = 0;
     hd->sn2 = hd->sd2 = FIELD_SIGMA * FIELD_SIGMA;
     hd->dist = true;
     hd->have_ref = false;
@@ -204,8 +206,13 @@ void ahrs_heading_update(orient_ahrs *e, orient_vec3 mag, orient_real dt_gyr)
      * the dip's scatter implies if that is more) and the floor */
     orient_real vi = e->incl.var, vd = (hd->sd2 - vm) / cos2;
     vi = vi > vd * ORIENT_R(0.25) ? vi : vd * ORIENT_R(0.25);
-    orient_real r1 = s->mag_noise * s->mag_noise / cos2 + tan2 * vi + s->mag_floor * s->mag_floor;
+    orient_real r1 = s->mag_noise * s->mag_noise / cos2 + tan2 * vi;
     bool first = hd->n <= ORIENT_R(0.0);
+    orient_real r1w = r1;
+    hd->vt = tan2 * e->incl.var; /* the tilt error's share of the heading error (uncertainty output) */
+    /* the correlated floor: mag_floor, or where larger the scatter the accepted innovations show beyond the
+     * white noise (covariance matching: a field that wanders more than stated is weighted by what it shows) */
+    r1 += hd->e2 > s->mag_floor * s->mag_floor ? hd->e2 : s->mag_floor * s->mag_floor;
     if (!field_ok) {
         /* a disturbed field still points roughly north: a perturbation of relative size eps turns the heading by
          * up to eps / cos(dip), and the norm and dip deviations bound eps from below; so its variance is added
@@ -235,6 +242,12 @@ void ahrs_heading_update(orient_ahrs *e, orient_vec3 mag, orient_real dt_gyr)
         } else {
             hd->incons_t = 0;
         }
+    }
+    if (use && field_ok && !first) {
+        /* the heading error the accepted innovations show: their squared size beyond the white part of the
+         * measurement noise, averaged over the reference's time (added to the uncertainty output; rejected ones
+         * do not move the heading and are left out) */
+        hd->e2 += kref * (err * err - r1w - hd->e2);
     }
     orient_real r = r1;
     if (!first && dt < s->mag_corr_t) {

@@ -141,6 +141,8 @@ typedef struct {
     orient_real ref_var;       /* relative^2, the reference's own variance */
     orient_real cand_norm, cand_dip, cand_t; /* candidate for a new homogeneous field */
     orient_real incons_t;      /* s the heading innovation has been inconsistent while the field passed */
+    orient_real e2;            /* rad^2, low-passed squared heading innovation beyond its white noise */
+    orient_real vt;            /* rad^2, the inclination variance seen through the dip at the last field sample */
     orient_real since;         /* s since the last magnetometer sample used */
     bool dist, have_ref;
 } orient_ahrs_heading_state;
