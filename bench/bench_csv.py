@@ -1,6 +1,9 @@
 # SPDX-License-Identifier: MIT
 """Speed and memory of Orient's CSV reader (orient.csvio, behind orient.read_trace / read_log), against
 pandas.read_csv where pandas is installed, and the peak memory of ``orient eval`` and ``orient plot`` on a long log.
+The reader's two paths are measured apart: the C block parser (firmware/app/csvparse.c in liborient_capi, found as
+orient.Estimator finds it: $ORIENT_BUILD_DIR, orient/_capi, <checkout>/build) and the numpy path it falls back to
+without the library (ORIENT_CSV_C=0); each row names the path that ran. The eval/plot figures use the default one.
 
     .venv/bin/python bench/bench_csv.py                  # 1 M-row trace; eval/plot on 1 h at 1 kHz (3.6 M rows)
     .venv/bin/python bench/bench_csv.py --rows 200000 --hours 0.1   # quick
@@ -21,6 +24,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Optional
 
 import numpy as np
 
@@ -78,10 +82,11 @@ CHILD = r"""
 import json, resource, sys, time, tracemalloc
 what, path, trace = sys.argv[1], sys.argv[2], sys.argv[3]
 import numpy as np
+import orient.csvio
 import orient.trace
 if what.startswith("pandas"):
     import pandas as pd
-res = {}
+res = {"parser": orient.csvio.backend()}
 if what == "baseline" or what == "pandas-baseline":
     pass
 else:
@@ -106,8 +111,9 @@ print(json.dumps(res))
 """
 
 
-def child(what: str, path: Path, trace: Path = Path("-")) -> dict:
-    r = subprocess.run([sys.executable, "-c", CHILD, what, str(path), str(trace)], capture_output=True, text=True)
+def child(what: str, path: Path, trace: Path = Path("-"), env: Optional[dict] = None) -> dict:
+    r = subprocess.run([sys.executable, "-c", CHILD, what, str(path), str(trace)], capture_output=True, text=True,
+                       env=None if env is None else {**os.environ, **env})
     if r.returncode != 0:
         raise RuntimeError(f"{what} {path}: {r.stderr.strip().splitlines()[-1] if r.stderr.strip() else r.returncode}")
     return json.loads(r.stdout.strip().splitlines()[-1])
@@ -123,6 +129,16 @@ def command_peak(argv: list) -> tuple:
     r = subprocess.run([sys.executable, "-c", code] + argv, capture_output=True, text=True)
     rc, wall, rss = r.stdout.split()[-3:]
     return int(rc), float(wall), int(rss), r.stderr.strip()
+
+
+def write_in_child(writer, path: Path, n: int) -> None:
+    """Write a file in a child process: a peak RSS is inherited across fork and exec on Linux, so writing it here
+    would raise every later child's figure to this process's peak."""
+    code = (f"import sys; sys.path.insert(0, {str(HERE)!r}); import bench_csv; "
+            f"bench_csv.{writer.__name__}(bench_csv.Path({str(path)!r}), {n})")
+    t0 = time.perf_counter()
+    subprocess.run([sys.executable, "-c", code], check=True)
+    print(f"wrote {path} ({path.stat().st_size / 2**20:.0f} MiB) in {time.perf_counter() - t0:.1f} s")
 
 
 def mib(b: float) -> str:
@@ -141,13 +157,13 @@ def main(argv=None) -> int:
     failed = False
     trace = d / f"trace_{args.rows}.csv"
     if not trace.exists():
-        t0 = time.perf_counter()
-        write_trace_file(trace, args.rows)
-        print(f"wrote {trace} ({trace.stat().st_size / 2**20:.0f} MiB) in {time.perf_counter() - t0:.1f} s")
+        write_in_child(write_trace_file, trace, args.rows)
     size = trace.stat().st_size
     print(f"machine: {os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.1f} (figures scale with load)")
     print(f"trace: {args.rows} rows x 15 columns, {size / 2**20:.1f} MiB ({size / args.rows:.0f} B/row)")
-    base = child("baseline", trace)["maxrss"]
+    b0 = child("baseline", trace)
+    base = b0["maxrss"]
+    print(f"parser (default): {b0['parser']}")
     try:
         import pandas  # noqa: F401
 
@@ -155,18 +171,20 @@ def main(argv=None) -> int:
     except ImportError:
         have_pandas = False
         print("pandas is not installed: no comparison (.venv/bin/pip install pandas, for this benchmark only)")
-    rows = [("orient.read_trace", "read_trace", base)]
+    rows = [("read_trace", "read_trace", base, None), ("read_trace", "read_trace", base, {"ORIENT_CSV_C": "0"})]
     if have_pandas:
-        rows.append(("pandas.read_csv", "pandas", child("pandas-baseline", trace)["maxrss"]))
+        rows.append(("pandas.read_csv", "pandas", child("pandas-baseline", trace)["maxrss"], None))
     print(f"{'reader':20s} {'rows/s':>12s} {'rows/CPU-s':>12s} {'RSS above baseline':>20s} {'tracemalloc peak':>18s}")
-    for label, what, b in rows:
+    for label, what, b, env in rows:
         try:
-            r = child(what, trace)
-            tm = child(what + "-tm", trace)
+            r = child(what, trace, env=env)
+            tm = child(what + "-tm", trace, env=env)
         except RuntimeError as e:
             print(f"{label:20s} failed: {e}")
             failed = True
             continue
+        if what != "pandas":
+            label = f"{label} [{r['parser'].split(' ')[0]}]"
         rss = r["maxrss"] - b
         print(f"{label:20s} {r['rows'] / r['wall']:12,.0f} {r['rows'] / r['cpu']:12,.0f} "
               f"{mib(rss)} ({rss / size:4.2f}x) {mib(tm['tracemalloc_peak'])} ({tm['tracemalloc_peak'] / size:4.2f}x)")
@@ -176,14 +194,13 @@ def main(argv=None) -> int:
         tr_long = d / f"trace_{n}.csv"
         for p, writer in ((tr_long, write_trace_file), (log, write_log_file)):
             if not p.exists():
-                t0 = time.perf_counter()
-                writer(p, n)
-                print(f"wrote {p} ({p.stat().st_size / 2**20:.0f} MiB) in {time.perf_counter() - t0:.1f} s")
+                write_in_child(writer, p, n)
         lsize = log.stat().st_size
         print(f"log: {n} rows x {len(LOG_COLUMNS)} columns (orient log), {lsize / 2**20:.1f} MiB; "
               f"trace {tr_long.stat().st_size / 2**20:.1f} MiB")
         for label, what in (("read_log (all)", "read_log"), ("read_log t,q", "read_log_tq")):
             r = child(what, log)
+            label = f"{label} [{r['parser'].split(' ')[0]}]"
             print(f"{label:20s} {r['rows'] / r['wall']:12,.0f} rows/s {r['rows'] / r['cpu']:12,.0f} rows/CPU-s "
                   f"RSS above baseline {mib(r['maxrss'] - base)} ({(r['maxrss'] - base) / lsize:4.2f}x the file)")
         orient_cmd = [sys.executable, "-c", "import sys; from orient.cli import main; sys.exit(main())"]

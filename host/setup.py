@@ -3,9 +3,9 @@
 
 - The version is the repository's VERSION file (the one version number of Orient: CMake's project() reads it
   too); an sdist carries it in PKG-INFO.
-- In a source checkout (``pip install ./host``: pip builds a local directory in place), the Orient C core and
-  its settings-by-name table are compiled into ``orient/_capi*.so``, the shared library that ``orient.Estimator``
-  loads with ctypes. It is optional: without a C compiler (or outside a checkout) the package installs without
+- In a source checkout (``pip install ./host``: pip builds a local directory in place), the Orient C core,
+  its settings-by-name table and the CSV parser (firmware/app/csvparse.c, orient.csvio's fast path) are compiled
+  into ``orient/_capi*.so``, the shared library that ``orient.Estimator`` (and orient.csvio) loads with ctypes. It is optional: without a C compiler (or outside a checkout) the package installs without
   it and ``orient.Estimator`` says what is missing. An editable install (``pip install -e host``) does not build
   it: a developer's CMake build (``$ORIENT_BUILD_DIR`` or ``<repo>/build``, target ``orient_capi``) is used, so
   the library never goes stale against the sources.
@@ -71,10 +71,11 @@ class optional_build_ext(build_ext):
 def extensions():
     core = sorted((FIRMWARE / "core" / "src").glob("*.c"))
     params = FIRMWARE / "app" / "ahrs_params.c"
-    if not core or not params.is_file():
+    csv = FIRMWARE / "app" / "csvparse.c"  # orient.csvio's fast path
+    if not core or not params.is_file() or not csv.is_file():
         return []  # not in a source checkout (an sdist): a pure package
     # setuptools takes only paths relative to this directory
-    rel = [os.path.relpath(p, HERE).replace(os.sep, "/") for p in core + [params]]
+    rel = [os.path.relpath(p, HERE).replace(os.sep, "/") for p in core + [params, csv]]
     return [Extension("orient._capi", sources=rel, include_dirs=["../firmware/core/include", "../firmware/app"],
                       optional=True)]
 

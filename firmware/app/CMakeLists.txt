@@ -13,13 +13,15 @@ if(ORIENT_BUILD_LINUX AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/orientd.c)
   target_link_libraries(orientd PRIVATE orient_app orient_linux)
   set_target_properties(orientd PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 endif()
-# orient_capi: a shared build of the core plus the settings-by-name table (ahrs_params.c), for the Python API:
+# orient_capi: a shared build of the core plus the settings-by-name table (ahrs_params.c) and the CSV parser
+# (csvparse.c: orient.csvio's fast path), for the Python API:
 # host/src/orient/estimator.py loads it with ctypes as $ORIENT_BUILD_DIR/liborient_capi.so (orient/batch.h is
 # the interface). Same sources, definitions (precision) and flags as orient_core and orientd, so the numbers match.
 get_property(_orient_shared GLOBAL PROPERTY TARGET_SUPPORTS_SHARED_LIBS)
 if(_orient_shared AND NOT CMAKE_CROSSCOMPILING)
   get_target_property(_orient_core_sources orient_core SOURCES)
-  add_library(orient_capi SHARED ${_orient_core_sources} ${CMAKE_CURRENT_SOURCE_DIR}/ahrs_params.c)
+  add_library(orient_capi SHARED ${_orient_core_sources} ${CMAKE_CURRENT_SOURCE_DIR}/ahrs_params.c
+              ${CMAKE_CURRENT_SOURCE_DIR}/csvparse.c)
   target_include_directories(orient_capi PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
                              $<TARGET_PROPERTY:orient_core,INTERFACE_INCLUDE_DIRECTORIES>)
   target_compile_definitions(orient_capi PRIVATE $<TARGET_PROPERTY:orient_core,INTERFACE_COMPILE_DEFINITIONS>)

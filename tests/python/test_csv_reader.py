@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: MIT
 """orient.csvio, the one reader of the CSV dialect (traces, orient log files, orientd --replay output): the
-vectorized number parser against float(), messy but valid input, chunk boundaries, the file:line errors of the
+vectorized number parser and the C block parser against float(), both paths bit for bit, messy but valid input, chunk boundaries, the file:line errors of the
 row-by-row fallback, read_log, a large-file smoke test, and the progress bars' quiet rules."""
 import io
 import math
@@ -14,6 +14,30 @@ from orient.csvio import PAD, parse_numbers, read_table
 from orient.trace import Trace, TraceError, read_log, read_trace, write_trace
 
 HEADER = "t,gx,gy,gz,ax,ay,az"
+
+
+def _use(path):
+    """Make the reader parse with "c" (firmware/app/csvparse.c through the orient_capi library; skipped where it is
+    not built) or "numpy" (the path without a compiler)."""
+    csvio._C_TRIED, csvio._C_FN = False, None
+    if path == "numpy":
+        csvio.C_PARSER = False
+        return
+    csvio.C_PARSER = None
+    if csvio._c_parser() is None:
+        pytest.skip(f"the C CSV parser is not available: {csvio.backend()} (build target orient_capi and set "
+                    "ORIENT_BUILD_DIR)")
+    csvio.C_PARSER = True
+
+
+@pytest.fixture(params=["c", "numpy"])
+def path(request):
+    """Runs a test once on each parser path."""
+    saved = csvio.C_PARSER
+    _use(request.param)
+    yield request.param
+    csvio.C_PARSER = saved
+    csvio._C_TRIED, csvio._C_FN = False, None
 
 
 def _parse(fields):
@@ -76,6 +100,135 @@ def test_number_parser_equals_float_and_hands_the_rest_to_float():
         assert len(s) == 0 and _same(v[0], float(f)), f
 
 
+def _c_fields(fields):
+    """Fields through orient_csv_parse_block as one row each: (values, set of the indices handed back)."""
+    fn = csvio._c_parser()
+    body = "".join(f + "\n" for f in fields).encode()
+    data = bytes(PAD) + body + bytes(PAD)
+    n = len(fields)
+    vals, ends, slow = np.empty(n), np.empty(n, np.int32), np.empty(n, np.int64)
+    keep = np.zeros(1, np.intc)
+    import ctypes
+
+    ns, rows, err = ctypes.c_size_t(), ctypes.c_size_t(), ctypes.c_size_t()
+    rc = fn(data, PAD, len(body), 1, keep.ctypes.data, 1, vals.ctypes.data, n, ends.ctypes.data, slow.ctypes.data,
+            n, ctypes.byref(ns), ctypes.byref(rows), ctypes.byref(err))
+    assert rc == 0 and rows.value == n
+    return vals, set(slow[:ns.value].tolist())
+
+
+def _fuzz_fields(rng, n):
+    special = ["", "nan", "NaN", "NAN", "-nan", "+nan", "inf", "-inf", "Infinity", "-0", "0", "0.0", "-0.0", "+0",
+               "1e5", "1E+05", "5.", ".5", "-.5", "+3", "1e", "e5", "-", ".", "+", "1.2.3", "1e-3", "00012.5000",
+               "1_0", " 1", "1 ", "\t2", "1e400", "-1e400", "1e-400", "12345678901234567", "0.000000000000000000001234",
+               "123456789012345.6", "9007199254740993", "9007199254740992", "9007199254740993.0", "1e22", "1e23",
+               "1.5e-22", "1.5e-23", "--1", "1e+-5", "1e5.0", "0x10", "0x1p3", "\u0661", "\u00b5", "999999999999999",
+               "9999999999999999", "99999999999999999999", "-123456789012345", "4.9e-324", "2.4703282292062327e-324",
+               "2.2250738585072011e-308", "1.7976931348623157e308", "1.7976931348623159e308", "1e0005", "1e00005",
+               "0." + "0" * 30 + "1", "1" * 79, "1" * 80, "1." + "5" * 90, "0e999999", "1.00000000000000011102",
+               "7.2057594037927933e16", "1.23456789012345678e-5", "12345678.9012345678", "1E-0", "3.e2", ".0e1", "abc", "hello world"]
+
+    def rnd():
+        k = rng.random()
+        if k < 0.25:
+            return "%.9g" % rng.uniform(-100, 100)
+        if k < 0.4:
+            return "%.9g" % (rng.uniform(-1, 1) * 10 ** rng.randint(-30, 30))
+        if k < 0.55:
+            return repr(rng.uniform(-1e3, 1e3) * 10 ** rng.randint(-8, 8))
+        if k < 0.6:
+            return "%.6f" % rng.uniform(-1e4, 1e4)
+        if k < 0.65:
+            return "%.*e" % (rng.randint(0, 20), rng.uniform(-1, 1) * 10 ** rng.randint(-320, 308))
+        if k < 0.7:
+            return str(rng.randint(-10 ** rng.randint(1, 22), 10 ** rng.randint(1, 22)))
+        if k < 0.8:
+            return rng.choice(special)
+        return "".join(rng.choice("0123456789.-+eE") for _ in range(rng.randint(1, 24)))
+
+    return special + [rnd() for _ in range(n)]
+
+
+def test_c_number_parser_equals_float_and_hands_the_rest_back():
+    """orient_csv_parse_block (firmware/app/csvparse.c): every field it takes gets float()'s value bit for bit
+    (sign of zero included, the very NaN of an empty field); what float() refuses, and inf, blanks, signed nan,
+    over-long fields, it hands back; the clean forms all take the C path."""
+    _use("c")
+    try:
+        rng = random.Random(11)
+        fields = _fuzz_fields(rng, 100000)
+        values, slow = _c_fields(fields)
+        taken = 0
+        for i, f in enumerate(fields):
+            if i in slow:
+                assert math.isnan(values[i])
+                continue
+            taken += 1
+            ref = math.nan if f.lower() in ("", "nan") else float(f)  # a field it took must be one float() takes
+            assert np.float64(ref).view(np.uint64) == values[i:i + 1].view(np.uint64)[0], (f, ref, values[i])
+        for f in ("-nan", "+nan", "inf", "1e400", " 1", "1 ", "1_0", "0x10", "abc", "1" * 80, "\u0661"):
+            assert fields.index(f) in slow, f
+        for i in slow:  # handed back only what float() refuses, or a form the dialect leaves to float()
+            f = fields[i]
+            try:
+                v = float(f)
+            except ValueError:
+                continue
+            assert (f != f.strip() or "_" in f or "n" in f.lower() or math.isinf(v) or len(f) >= 80
+                    or not f.isascii()), f
+        assert taken > 75000
+    finally:
+        csvio.C_PARSER = None
+        csvio._C_TRIED, csvio._C_FN = False, None
+
+
+def test_both_paths_give_the_same_bits_and_the_same_errors(tmp_path):
+    """A fuzzed file (numbers of every form, text, inf, blanks) read by the C path and by the numpy path: the same
+    values bit for bit (NaN payloads and signed zeros too), the same dropped text columns, the same messages."""
+    rng = random.Random(5)
+    ncol, nrow = 9, 6000
+    fields = _fuzz_fields(rng, ncol * nrow)
+    rng.shuffle(fields)
+    names = [f"c{j}" for j in range(ncol)]
+    rows = [",".join(f.replace(",", "") for f in fields[r * ncol:(r + 1) * ncol]) for r in range(nrow)]
+    clean = [",".join("%.9g" % rng.uniform(-9, 9) if j % 2 else repr(rng.uniform(-1, 1) * 1e-5)
+                      for j in range(ncol)) for _ in range(nrow)]
+    p = tmp_path / "fuzz.csv"
+    results = {}
+    for label, body in (("fuzz", rows), ("clean", clean)):
+        p.write_text("# fuzz\n" + ",".join(names) + "\n" + "\n".join(body) + "\n")
+        for chunk in (5000, 1 << 20):
+            for mode in ("c", "numpy"):
+                _use(mode)
+                try:
+                    t = read_table(p, chunk_bytes=chunk)
+                    results[label, chunk, mode] = ({c: a.view(np.uint64).copy() for c, a in t.columns.items()},
+                                                   t.text_columns, t.rows)
+                    for j in (0, 4):  # strict columns: the first field float() refuses stops the read
+                        try:
+                            read_table(p, chunk_bytes=chunk, strict=[names[j]])
+                            msg = None
+                        except csvio.CsvError as e:
+                            msg = str(e)
+                        results[label, chunk, mode, j] = msg
+                        assert (msg is None) == (label == "clean"), msg
+                        assert msg is None or (f"{p}:" in msg and f"column '{names[j]}'" in msg)
+                except csvio.CsvError as e:
+                    results[label, chunk, mode] = str(e)
+                finally:
+                    csvio.C_PARSER = None
+            a, b = results[label, chunk, "c"], results[label, chunk, "numpy"]
+            for j in (0, 4):
+                assert results[label, chunk, "c", j] == results[label, chunk, "numpy", j]
+            assert type(a) is tuple and a[2] == nrow
+            assert a[1] == b[1] and a[2] == b[2] and a[0].keys() == b[0].keys()
+            for c in a[0]:
+                assert np.array_equal(a[0][c], b[0][c]), c
+    assert results["fuzz", 5000, "c"][1]  # the fuzz has text in every column: all dropped as text
+    assert not results["clean", 5000, "c"][1] and len(results["clean", 5000, "c"][0]) == ncol
+    csvio._C_TRIED, csvio._C_FN = False, None
+
+
 def _text(lines, end="\n"):
     return end.join(lines) + end
 
@@ -93,7 +246,7 @@ def _trace_text(n, seed=0):
 
 
 @pytest.mark.parametrize("chunk", [64, 1000, 1 << 20])
-def test_chunk_size_does_not_change_the_result(tmp_path, chunk, monkeypatch):
+def test_chunk_size_does_not_change_the_result(tmp_path, chunk, monkeypatch, path):
     p = tmp_path / "a.csv"
     p.write_text("# source: chunks\n" + _trace_text(3000))
     ref = read_trace(p)
@@ -110,7 +263,7 @@ def test_chunk_size_does_not_change_the_result(tmp_path, chunk, monkeypatch):
     assert np.isnan(back.mag[0]).all() and np.isfinite(back.mag[1]).all()
 
 
-def test_messy_but_valid_input():
+def test_messy_but_valid_input(path):
     """BOM, CRLF, no newline at the end, comments and metadata, columns in any order, unknown text columns, blanks
     around numbers, empty fields and nan in any case, trailing blank lines."""
     text = ("\ufeff# source: messy\r\n# just a comment\r\n#rate_hz: 100\r\n"
@@ -129,7 +282,7 @@ def test_messy_but_valid_input():
         assert tr.meta == {"source": "messy", "rate_hz": "100"}
 
 
-def test_text_stream_and_stdin_like_objects():
+def test_text_stream_and_stdin_like_objects(path):
     s = io.StringIO(HEADER + "\n0,1,2,3,4,5,6\n")
     assert read_trace(s).gyr.tolist() == [[1.0, 2.0, 3.0]]
 
@@ -160,7 +313,7 @@ def _big_with(tmp_path, bad_line, bad_text, n=20000):
     ("{t},0.1,,0.3,0.4,0.5,9.8", "gyro partly measured"),
 ])
 @pytest.mark.parametrize("line", [3, 9000, 15000])
-def test_errors_name_the_line_anywhere_in_a_long_file(tmp_path, bad, message, line, monkeypatch):
+def test_errors_name_the_line_anywhere_in_a_long_file(tmp_path, bad, message, line, monkeypatch, path):
     """The vectorized pass finds that a block is bad; the row pass names the line (here in small blocks, so the
     line lies in a later block than the first)."""
     import orient.trace as trace_mod
@@ -174,7 +327,7 @@ def test_errors_name_the_line_anywhere_in_a_long_file(tmp_path, bad, message, li
     assert "\n" not in str(e.value)
 
 
-def test_blank_lines_at_a_block_end_are_an_error_only_before_more_data(tmp_path):
+def test_blank_lines_at_a_block_end_are_an_error_only_before_more_data(tmp_path, path):
     body = "\n".join([HEADER] + [f"{k},0,0,0,0,0,9.8" for k in range(300)])
     p = tmp_path / "a.csv"
     p.write_text(body + "\n\n\n\n")
@@ -186,7 +339,7 @@ def test_blank_lines_at_a_block_end_are_an_error_only_before_more_data(tmp_path)
             read_table(p, chunk_bytes=cb)
 
 
-def test_not_utf8_in_a_later_block(tmp_path):
+def test_not_utf8_in_a_later_block(tmp_path, path):
     lines = [HEADER] + [f"{k},0,0,0,0,0,9.8" for k in range(5000)]
     p = tmp_path / "bin.csv"
     p.write_bytes(("\n".join(lines[:4000]) + "\n").encode() + b"4000,\xff,0,0,0,0,9.8\n")
@@ -194,7 +347,7 @@ def test_not_utf8_in_a_later_block(tmp_path):
         read_table(p, chunk_bytes=2048)
 
 
-def test_read_log_columns_groups_and_errors(tmp_path):
+def test_read_log_columns_groups_and_errors(tmp_path, path):
     p = tmp_path / "log.csv"
     p.write_text("# source: test\nt,host_time,qw,qx,qy,qz,roll,pitch,yaw,bias_gx,bias_gy,bias_gz,std_incl,"
                  "std_heading,flags,label\n"
@@ -234,7 +387,7 @@ def test_estimate_reader_is_read_log():
     assert estimate.read_estimate.__module__ == "orient.evalfiles"
 
 
-def test_large_file_smoke(tmp_path):
+def test_large_file_smoke(tmp_path, path):
     """A few 100k rows through write_trace and the reader (figures are for bench/bench_csv.py, not asserted)."""
     n = 200_000
     rng = np.random.default_rng(3)

@@ -7,8 +7,16 @@ names; then one row per sample, fields separated by ``,``, every row as many fie
 ``nan`` (any case) means "not measured". Blank lines are allowed only at the end of the file.
 
 :func:`read_table` is the shared machinery behind :func:`orient.trace.read_trace` and :func:`orient.trace.read_log`.
-It reads the file in chunks of whole lines (``CHUNK_BYTES``), so the memory it needs beyond its result is bounded,
-and each chunk goes through a vectorized numpy tokenizer and number parser (no Python per field):
+It reads the file in chunks of whole lines (``CHUNK_BYTES``), so the memory it needs beyond its result is bounded.
+Each chunk is parsed by one of two paths that give the same values bit for bit and the same messages
+(:func:`backend` says which one runs):
+
+- where Orient's C library loads (liborient_capi / ``orient._capi``, found as :class:`orient.Estimator` finds it),
+  by ``orient_csv_parse_block`` (firmware/app/csvparse.c): one pass over the bytes checks every row's field count,
+  records the separators and parses each plain decimal (Clinger's fast path, else strtod: correctly rounded, so
+  equal to ``float()``); the fields it hands back (``inf``, blanks, signed ``nan``, text) go to ``float()`` here;
+- else (no compiler; ``ORIENT_CSV_C=0``; :data:`C_PARSER` False) by a vectorized numpy tokenizer and number
+  parser (no Python per field):
 
 - separators are found with one vectorized pass; the field count of every row is checked at once;
 - each field's first 16 bytes are gathered as one 16-byte word; the characters are classified into bit masks
@@ -19,12 +27,13 @@ and each chunk goes through a vectorized numpy tokenizer and number parser (no P
   path: at most 15 significant digits, ``|E| <= 22``), so every value equals what ``float()`` gives.
 
 Everything else -- an empty field, ``nan``, ``inf``, a field with blanks, 16 or more significant digits (round-trip
-``repr`` output), text -- is converted by ``float()`` one field at a time, and only a chunk whose rows do not have the
-header's field count (or hold a blank or ``#`` line) is re-read line by line to name the first bad line and what is
+``repr`` output), text -- is converted by ``float()`` one field at a time. On either path, only a chunk whose rows do
+not have the header's field count (or hold a blank or ``#`` line) is re-read line by line to name the first bad line and what is
 wrong with it. Errors are :class:`CsvError` (a ``ValueError``) naming ``file:line`` and the problem.
 """
 from __future__ import annotations
 
+import ctypes
 import io
 import math
 import os
@@ -36,7 +45,7 @@ from typing import IO, Callable, Deque, Dict, List, Optional, Sequence, Tuple, U
 
 import numpy as np
 
-__all__ = ["CsvError", "Table", "Chunk", "read_table", "parse_numbers", "CHUNK_BYTES"]
+__all__ = ["CsvError", "Table", "Chunk", "read_table", "parse_numbers", "backend", "CHUNK_BYTES"]
 
 CHUNK_BYTES = 2 << 20
 """Bytes of whole lines parsed at a time (small enough for the temporaries to stay in cache; they are about
@@ -49,7 +58,54 @@ cache, which makes it twice as fast as on a whole block."""
 THREADS = 0
 """Threads that parse the blocks of a large file (0: two where there are two CPUs; 1: none)."""
 
+C_PARSER: Optional[bool] = None
+"""Parse blocks with the C library (``orient_csv_parse_block`` in liborient_capi / orient._capi): None: where it
+loads (``ORIENT_CSV_C=0`` in the environment: never); False: never, numpy only; True: required (an error if it
+does not load). Both paths give the same values, bit for bit, and the same messages."""
+
 PathOrFile = Union[str, "os.PathLike[str]", IO[str], IO[bytes]]
+
+
+_C_FN = None      # orient_csv_parse_block, once loaded
+_C_TRIED = False  # whether loading it was tried
+_C_WHY = ""       # why it is not used, for backend()
+
+
+def _c_parser():
+    """The C block parser where :data:`C_PARSER` allows it and the library loads (found as
+    :func:`orient.estimator.library_path` finds it), else None."""
+    global _C_FN, _C_TRIED, _C_WHY
+    want = C_PARSER
+    if want is None and os.environ.get("ORIENT_CSV_C", "1") == "0":
+        want = False
+        _C_WHY = "ORIENT_CSV_C=0"
+    if want is False:
+        return None
+    if not _C_TRIED:
+        _C_TRIED = True
+        try:
+            from . import estimator
+
+            fn = estimator._load().orient_csv_parse_block
+        except (estimator.EstimatorUnavailable, AttributeError, OSError) as e:
+            _C_WHY = str(e) if not isinstance(e, AttributeError) else f"the C library has no CSV parser: {e}"
+        else:
+            vp, sz = ctypes.c_void_p, ctypes.c_size_t
+            fn.restype = ctypes.c_int
+            fn.argtypes = [ctypes.c_char_p, sz, sz, ctypes.c_int, vp, ctypes.c_int, vp, sz, vp, vp, sz, vp, vp, vp]
+            _C_FN = fn
+    if _C_FN is None and want:
+        raise RuntimeError(f"orient.csvio: the C parser is required (C_PARSER = True) but unavailable: {_C_WHY}")
+    return _C_FN
+
+
+def backend() -> str:
+    """Which parser reads blocks: ``"C (PATH)"`` (the library's file) or ``"numpy (why)"``."""
+    if _c_parser() is not None:
+        from . import estimator
+
+        return f"C ({estimator.library_path()})"
+    return f"numpy ({_C_WHY or 'C parser disabled'})"
 
 
 class CsvError(ValueError):
@@ -638,7 +694,74 @@ class _Store:
 def _parse_block(data: bytes, first_line: int, nrows: int, ncol: int, header: List[str], names: List[str],
                  cols: List[int], strict: set, text_cols: set, name: str):
     """Parse a block of whole lines (each ending with LF) between PAD zero bytes on either side; returns
-    ({name: (rows,) values}, rows, ends, data), positions counted in the padded data."""
+    ({name: (rows,) values}, rows, ends, data, (rows, k) values, maybe_inf), positions counted in the padded data.
+    By the C parser where the library loads (:func:`backend`), else by numpy; both give the same bits."""
+    fn = _c_parser()
+    if fn is not None:
+        got = _parse_block_c(fn, data, first_line, nrows, ncol, header, names, cols, strict, text_cols, name)
+        if got is not None:
+            return got
+    return _parse_block_numpy(data, first_line, nrows, ncol, header, names, cols, strict, text_cols, name)
+
+
+def _parse_block_c(fn, data: bytes, first_line: int, nrows: int, ncol: int, header: List[str], names: List[str],
+                   cols: List[int], strict: set, text_cols: set, name: str):
+    """:func:`_parse_block` by ``orient_csv_parse_block`` (firmware/app/csvparse.c): one pass over the bytes
+    checks every row's field count, records the separators and parses the plain decimals (Clinger's fast path,
+    else strtod); the fields it leaves (``inf``, blanks, text, ...) go to ``float()`` here, as on the numpy path.
+    None where it hands the block back (more such fields than it keeps), so numpy parses it."""
+    k = len(cols)
+    keep = np.full(ncol, -1, dtype=np.intc)
+    keep[cols] = np.arange(k, dtype=np.intc)
+    ends = np.empty((nrows, ncol), dtype=np.int32)
+    vals = np.empty((nrows, max(k, 1)))
+    slow = np.empty(max(nrows * k, 1), dtype=np.int64)  # pages untouched unless written: costs nothing
+    nslow, rows, err = ctypes.c_size_t(), ctypes.c_size_t(), ctypes.c_size_t()
+    rc = fn(data, PAD, len(data) - 2 * PAD, ncol, keep.ctypes.data, k, vals.ctypes.data, nrows, ends.ctypes.data,
+            slow.ctypes.data, len(slow), ctypes.byref(nslow), ctypes.byref(rows), ctypes.byref(err))
+    if rc == 1 or (rc == 0 and rows.value != nrows):
+        # A row without the header's field count: the row pass names the first bad line (and what is wrong).
+        _row_by_row(data[PAD:-PAD], first_line, ncol, header, name, strict)
+        line = first_line + data.count(b"\n", PAD, err.value)
+        raise CsvError(f"{name}:{line}: row does not have the header's {ncol} fields")  # not reached
+    if rc != 0:
+        return None
+    vals = vals[:, :k]
+    slow = slow[:nslow.value]
+    if len(slow):
+        r, m = np.divmod(slow, k)
+        j = np.asarray(cols, dtype=np.int64)[m]
+        stop = ends[r, j].astype(np.int64)
+        start = np.where(j > 0, ends[r, np.maximum(j - 1, 0)] + 1,
+                         np.where(r > 0, ends[np.maximum(r - 1, 0), -1] + 1, PAD)).astype(np.int64)
+        _convert_slow(data, vals.reshape(-1), slow, start, stop - start, names, strict, text_cols, name, first_line)
+    return {c: vals[:, m] for m, c in enumerate(names)}, nrows, ends, data, vals, bool(len(slow))
+
+
+def _convert_slow(data: bytes, vals: np.ndarray, slow: np.ndarray, starts: np.ndarray, lengths: np.ndarray,
+                  names: List[str], strict: set, text_cols: set, name: str, first_line: int) -> None:
+    """The fields the vectorized parsers leave (``vals.ravel()[slow]``, text ``data[starts:starts+lengths]``) by
+    ``float()``; a field that is not a number stops the read in a strict column, else drops its column."""
+    k = len(names)
+    bad: List[Tuple[int, int, int]] = []
+    for f, st, ln in zip(slow.tolist(), starts.tolist(), lengths.tolist()):
+        v = _float_or_none(data[st:st + ln].decode("utf-8", "replace"))
+        if v is None:
+            bad.append((f, st, ln))
+            vals[f] = math.nan
+        else:
+            vals[f] = v
+    for f, st, ln in bad:
+        c = names[f % k]
+        if c in strict:
+            raw = data[st:st + ln].decode("utf-8", "replace").strip()
+            raise CsvError(f"{name}:{first_line + f // k}: column '{c}': {raw!r} is not a number")
+        text_cols.add(c)
+
+
+def _parse_block_numpy(data: bytes, first_line: int, nrows: int, ncol: int, header: List[str], names: List[str],
+                       cols: List[int], strict: set, text_cols: set, name: str):
+    """:func:`_parse_block` by numpy (the path without the C library)."""
     buf = np.frombuffer(data, dtype=np.uint8)
     sep = np.flatnonzero((buf == 44) | (buf == 10)).astype(np.int32)  # in a block: int32 halves the memory
     if len(sep) != nrows * ncol or not (buf[sep[ncol - 1::ncol]] == 10).all():
@@ -682,23 +805,7 @@ def _parse_block(data: bytes, first_line: int, nrows: int, ncol: int, header: Li
         slow = slow[sl]
     del buf
     if len(slow):
-        bad: List[int] = []
-        for f in slow.tolist():
-            st = int(starts[f])
-            v = _float_or_none(data[st:st + int(lengths[f])].decode("utf-8", "replace"))
-            if v is None:
-                bad.append(f)
-                vals[f] = math.nan
-            else:
-                vals[f] = v
-        for f in bad:
-            c = names[f % k]
-            if c in strict:
-                r = f // k
-                st = int(starts[f])
-                raw = data[st:st + int(lengths[f])].decode("utf-8", "replace").strip()
-                raise CsvError(f"{name}:{first_line + r}: column '{c}': {raw!r} is not a number")
-            text_cols.add(c)
+        _convert_slow(data, vals, slow, starts[slow], lengths[slow], names, strict, text_cols, name, first_line)
     vals = vals.reshape(nrows, k)
     # views: the store copies them; only float() (the slow fields) can give an infinite value
     return {c: vals[:, m] for m, c in enumerate(names)}, nrows, ends, data, vals, bool(len(slow))
