@@ -274,9 +274,12 @@ uint32_t orient_ahrs_update_dt(orient_ahrs *ahrs, orient_real dt, orient_vec3 gy
 
 orient_quat orient_ahrs_quat(const orient_ahrs *ahrs)
 {
-    orient_quat q = ahrs_qmul(&ahrs->incl.a, &ahrs->sd.g);
+    orient_quat q;
     if (ahrs->mode == ORIENT_MODE_9D) {
-        q = ahrs_qmul(&ahrs->head.h, &q);
+        orient_quat ha = ahrs_qmul(&ahrs->head.h, &ahrs->incl.a);
+        q = ahrs_qmul(&ha, &ahrs->sd.g);
+    } else {
+        q = ahrs_qmul(&ahrs->incl.a, &ahrs->sd.g);
     }
     if (ahrs->s.latency > ORIENT_R(0.0)) {
         /* predict the output over the sensor's delay with the latest rate (the state itself is not changed) */

@@ -162,7 +162,7 @@ void ahrs_bias_motion_update(orient_ahrs *e, orient_quat c, orient_real dt)
     bs->c[0] += 2 * c.x;
     bs->c[1] += 2 * c.y;
     bs->dt += dt;
-    if (++bs->count < s->bias_decim || bs->dt < AHRS_BIAS_PERIOD) {
+    if (++bs->count < s->bias_decim || bs->dt < (orient_real)s->bias_decim * AHRS_BIAS_PERIOD) {
         return;
     }
     orient_real T = bs->dt, cx = bs->c[0], cy = bs->c[1];

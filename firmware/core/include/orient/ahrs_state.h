@@ -50,7 +50,8 @@ typedef struct {
     orient_real bias_sigma_motion; /* rad/s; std the in-motion estimate settles at in a well-excited direction */
     orient_real tau_bias_motion; /* s; forgetting time: the settled filter's time constant in such a direction
                                   * (faster while the bias is uncertain: about tau * (sigma_motion/sigma_init)^2) */
-    int bias_decim;            /* the in-motion bias update runs every bias_decim accelerometer samples */
+    int bias_decim;            /* the in-motion bias update runs every bias_decim accelerometer samples, at most
+                                * every bias_decim x 10 ms */
     orient_real bias_vertical_factor; /* weight of a pseudo-measurement that holds the world-vertical bias component
                                        * (relative to the horizontal ones); 0 = off */
     /* in-motion gyro scale-factor and cross-axis estimation, in the in-motion bias loop; tau_scale 0 = off */
@@ -143,6 +144,9 @@ typedef struct {
     orient_real incons_t;      /* s the heading innovation has been inconsistent while the field passed */
     orient_real e2;            /* rad^2, low-passed squared heading innovation beyond its white noise */
     orient_real vt;            /* rad^2, the inclination variance seen through the dip at the last field sample */
+    orient_real res;           /* rad, the heading innovation left after the last update (what the next should be) */
+    orient_real jump, jump_t;  /* rad, s: a step of the heading innovation held out as a disturbance, and since when */
+    orient_real ds2;           /* rad^2, learned scatter of the innovation's steps between samples */
     orient_real since;         /* s since the last magnetometer sample used */
     bool dist, have_ref;
 } orient_ahrs_heading_state;
