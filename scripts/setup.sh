@@ -28,9 +28,14 @@ if [ ! -x "$venv/bin/python" ]; then
   python3 -m venv "$venv"
 fi
 stamp="$venv/.orient-installed"
-if [ ! -f "$stamp" ] || [ host/pyproject.toml -nt "$stamp" ] || [ sim/pyproject.toml -nt "$stamp" ]; then
+newer=0
+for f in host/pyproject.toml host/setup.py sim/pyproject.toml sim/setup.py VERSION; do
+  [ -f "$stamp" ] && [ ! "$f" -nt "$stamp" ] || newer=1
+done
+if [ "$newer" = 1 ]; then
   "$venv/bin/pip" install -q --upgrade pip
-  "$venv/bin/pip" install -q -e host -e sim pytest scipy
+  # editable, with the extras the tests exercise: plotting (matplotlib, tqdm) and the bridges (mcap, rosbags)
+  "$venv/bin/pip" install -q -e 'host[plot,bridges]' -e 'sim[plot]' pytest scipy
   touch "$stamp"
 fi
 
