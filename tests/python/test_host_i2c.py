@@ -121,7 +121,7 @@ def test_record_lsm6dso_and_cli(tmp_path, capsys):
     _match_rows(rec.gyr, src.gyr, math.radians(1 / 16.4))
 
 
-def test_record_errors_are_clear(capsys):
+def test_record_errors_are_clear(capsys, tmp_path):
     bus = F.FakeBus()
     bus.add_lsm6dso(0x6A)
     with pytest.raises(RecordError, match="WHO_AM_I"):
@@ -138,9 +138,22 @@ def test_record_errors_are_clear(capsys):
     mpu.read = lambda reg, _r=mpu.read: 0 if reg == 0x3A else _r(reg)
     with pytest.raises(RecordError, match="no data-ready"):
         record(stuck, "mpu6500", count=5, clock=stuck.clock, sleep=stuck.sleep)
-    assert main(["record", "--bus", "fake:lsm6dso", "--imu", "mpu6050", "-o", "/nonexistent/x.csv",
+    assert main(["record", "--bus", "fake:lsm6dso", "--imu", "mpu6050", "-o", str(tmp_path / "x.csv"),
                  "--count", "2"]) == 1
     assert "no device acknowledges at 0x68" in capsys.readouterr().err
+    # the output is checked before the bus is touched: no directory, no overwrite without --force
+    assert main(["record", "--bus", "fake:mpu9250", "--imu", "mpu9250", "-o", "/nonexistent/x.csv",
+                 "--count", "2"]) == 1
+    assert "does not exist" in capsys.readouterr().err
+    assert main(["record", "--bus", "fake:mpu9250", "--imu", "mpu9250", "-o", str(tmp_path), "--count", "2"]) == 1
+    assert "is a directory" in capsys.readouterr().err
+    old = tmp_path / "old.csv"
+    old.write_text("keep me\n")
+    assert main(["record", "--bus", "fake:mpu9250", "--imu", "mpu9250", "-o", str(old), "--count", "2"]) == 1
+    assert "--force" in capsys.readouterr().err and old.read_text() == "keep me\n"
+    assert main(["record", "--bus", "fake:mpu9250", "--imu", "mpu9250", "-o", str(old), "--count", "2",
+                 "--force"]) == 0
+    assert len(read_trace(str(old))) == 2
 
 
 def test_record_icm42688_and_probe():

@@ -170,6 +170,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--imu", required=True, help="mpu6050 | mpu6500 | mpu9250 | lsm6dso | icm42688")
     p.add_argument("--addr", type=lambda v: int(v, 0), help="I2C address (default 0x68; LSM6DSO 0x6a)")
     p.add_argument("-o", "--output", required=True, help="trace CSV to write")
+    p.add_argument("--force", action="store_true", help="overwrite an existing output file")
     p.add_argument("--rate", type=_positive, default=200.0, help="sample rate in Hz (default 200)")
     p.add_argument("--duration", type=_positive, help="stop after S seconds")
     p.add_argument("--count", type=_count, help="stop after N samples")
@@ -310,6 +311,14 @@ def _run(args) -> int:
         return LivePlot(link, window=args.window).run(args.output, args.duration, size)
     if cmd in ("probe", "record"):
         name = args.bus if not args.bus.isdigit() else f"/dev/i2c-{args.bus}"
+        if cmd == "record":
+            from orient.log import OutputError, check_output
+
+            try:  # before the bus is touched: a directory, or an existing file without --force
+                check_output(args.output, args.force)
+            except OutputError as e:
+                print(f"orient record: {e}", file=sys.stderr)
+                return 1
         try:
             bus = open_bus(args.bus)
         except (OSError, ValueError) as e:
