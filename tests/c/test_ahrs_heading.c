@@ -102,10 +102,15 @@ static void test_disturbance_rejected(void)
     static orient_ahrs e;
     double nb = (double)orient_vec3_norm(M_WORLD);
     orient_vec3 md = orient_vec3_add(M_WORLD, v3(0.1 * nb / sqrt(2.0), 0, -0.1 * nb / sqrt(2.0)));
-    run_result r = run9(60, 0.5, v3(0, 0, 0), M_WORLD, md, 30, 40, 30, 0, &e);
-    CHECK(r.flags_any_mid & ORIENT_AHRS_MAG_REJECTED);
-    /* issue 10 asks for 1 deg; this design holds it to 2.5 deg (docs/ESTIMATOR.md, "Known limits") */
-    CHECK_MSG(r.worst_head_late < 3.0, "heading during and after a 10 %% magnet field: up to %g deg", r.worst_head_late);
+    /* (a field that comes at once is found by the innovation's step, which the gyro does not back: the heading
+     * holds; with the sensors' noise too) */
+    for (int noisy = 0; noisy <= 1; noisy++) {
+        run_result r = run9(60, 0.5, v3(0, 0, 0), M_WORLD, md, 30, 40, 30, noisy, &e);
+        CHECK(r.flags_any_mid & ORIENT_AHRS_MAG_REJECTED);
+        CHECK_MSG(r.worst_head_late < 1.0, "heading during and after a 10 %% magnet field (noise %d): up to %g deg",
+                  noisy, r.worst_head_late);
+    }
+    run_result r;
     orient_vec3 ms = orient_vec3_scale(M_WORLD, (orient_real)1.12);
     r = run9(60, 0.5, v3(0, 0, 0), M_WORLD, ms, 30, 40, 30, 0, &e);
     CHECK(r.flags_any_mid & ORIENT_AHRS_MAG_REJECTED);
@@ -115,11 +120,14 @@ static void test_disturbance_rejected(void)
     CHECK(r.flags_any_mid & ORIENT_AHRS_MAG_REJECTED);
     CHECK_MSG(r.worst_head_late < 1.0, "heading with a 15 deg dip disturbance: up to %g deg", r.worst_head_late);
     /* the hardest case: 10 % of the norm added exactly east (norm and dip change by under 1 %: only the heading
-     * innovation shows it, 16 deg against the gyro). The gate flags it, but its Huber weight still lets most of
-     * the pull through within 10 s (a known limit: docs/ESTIMATOR.md); only the flag is checked */
+     * innovation shows it, 16 deg against the gyro): its step is held out too */
     orient_vec3 me = orient_vec3_add(M_WORLD, v3(0.1 * nb, 0, 0));
-    r = run9(40, 0.5, v3(0, 0, 0), M_WORLD, me, 30, 40, 30, 0, &e);
-    CHECK(r.flags_any_mid & ORIENT_AHRS_MAG_REJECTED);
+    for (int noisy = 0; noisy <= 1; noisy++) {
+        r = run9(60, 0.5, v3(0, 0, 0), M_WORLD, me, 30, 40, 30, noisy, &e);
+        CHECK(r.flags_any_mid & ORIENT_AHRS_MAG_REJECTED);
+        CHECK_MSG(r.worst_head_late < 1.0, "heading with 10 %% of the field added east (noise %d): up to %g deg",
+                  noisy, r.worst_head_late);
+    }
 }
 
 /* a new homogeneous field (30 % stronger, its north 12 deg away: another place) from 20 s on, while turning:

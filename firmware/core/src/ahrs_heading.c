@@ -45,6 +45,7 @@ void ahrs_heading_init(orient_ahrs *e)
     hd->incons_t = 0;
     hd->e2 = 0;
     hd->vt = 0;
+    hd->res = hd->jump = hd->jump_t = hd->ds2 = 0;
     hd->sn2 = hd->sd2 = FIELD_SIGMA * FIELD_SIGMA;
     hd->dist = true;
     hd->have_ref = false;
@@ -69,6 +70,7 @@ void ahrs_heading_forget_ref(orient_ahrs *e, orient_real change)
         hd->var += change * change / (hd->ref_norm * hd->ref_norm * c2);
     }
     e->head.have_ref = false;
+    e->head.jump = e->head.jump_t = 0;
     e->head.cand_t = 0;
     e->head.cand_norm = -1;
 }
@@ -77,6 +79,7 @@ void ahrs_heading_restart(orient_ahrs *e)
 {
     orient_ahrs_heading_state *hd = &e->head;
     hd->n = 0;
+    hd->jump = hd->jump_t = 0;
     hd->var = P_DD0;
     hd->pdv = 0;
     hd->pvv = e->s.bias_sigma_init * e->s.bias_sigma_init;
@@ -201,7 +204,8 @@ void ahrs_heading_update(orient_ahrs *e, orient_vec3 mag, orient_real dt_gyr)
 
     /* --- heading measurement --- */
     orient_vec3 m9 = orient_quat_rotate(hd->h, me);
-    orient_real err = orient_atan2(m9.x, m9.y); /* the correction that turns the field's horizontal part north */
+    orient_real err = ahrs_atan2(m9.x, m9.y); /* the correction that turns the field's horizontal part north */
+    orient_real err_raw = err;
     /* per-sample variance: noise, tilt error coupled through the dip (the filter's inclination variance, or what
      * the dip's scatter implies if that is more) and the floor */
     orient_real vi = e->incl.var, vd = (hd->sd2 - vm) / cos2;
@@ -222,6 +226,42 @@ void ahrs_heading_update(orient_ahrs *e, orient_vec3 mag, orient_real dt_gyr)
         r1 += (dn * dn + dd * dd) / cos2;
     }
     bool use = true;
+    if (!first) {
+        /* a step of the innovation: after an update the next innovation should be what the update left (res),
+         * changed only by the white noise of both samples and the correlated floor's drift over dt (it is
+         * correlated over mag_corr_t); a step beyond the gate of that is a field that changed at once (a magnet
+         * came near, a door closed), which the gyro does not back: held out of the heading (subtracted) until
+         * it steps back, the field passes as a new one, or mag_new_t has passed (then the gate below decides) */
+        orient_real d = err - hd->res, fl2 = s->mag_floor * s->mag_floor;
+        d = d > ORIENT_PI ? d - 2 * ORIENT_PI : (d < -ORIENT_PI ? d + 2 * ORIENT_PI : d);
+        orient_real wl1 = orient_fabs(e->sd.last_w.x) + orient_fabs(e->sd.last_w.y) + orient_fabs(e->sd.last_w.z);
+        /* the floor drifts with time (mag_corr_t) and, being mostly orientation-dependent (soft/hard-iron
+         * residuals), with the angle turned (about a radian; |w| by its L1 norm, within sqrt 3) */
+        orient_real vs = 2 * r1w + 2 * fl2 * dt * (ORIENT_R(1.0) / s->mag_corr_t + wl1) + hd->var;
+        /* or the steps' own learned scatter where that is larger (a sensor whose field jitters more than its
+         * stated noise: BROAD's has steps of 10 deg between samples) */
+        orient_real ks = ORIENT_R(1.0) / (hd->n + ORIENT_R(1.0)); /* the samples' mean at first */
+        hd->ds2 += (ks > kref ? ks : kref) * (d * d - hd->ds2);
+        vs = vs > hd->ds2 ? vs : hd->ds2;
+        if (d * d > GATE2 * vs) {
+            hd->jump += d;
+            hd->jump_t = 0;
+            if (hd->jump * hd->jump <= GATE2 * vs) {
+                hd->jump = 0; /* stepped back: the disturbance is gone */
+            }
+        }
+        if (orient_fabs(hd->jump) > ORIENT_R(0.0)) {
+            hd->jump_t += dt;
+            orient_real eh = err - hd->jump;
+            if (eh * eh > err * err || eh * eh > GATE2 * (hd->var + r1) || hd->jump_t >= s->mag_new_t) {
+                /* the field without the step explains the innovation better (it stepped back, in one step or
+                 * more), the step no longer explains it, or it is old: let the gate below judge it */
+                hd->jump = hd->jump_t = 0;
+            } else {
+                err = eh;
+            }
+        }
+    }
     if (!first) {
         /* chi-square gate on the innovation against its predicted variance (single-sample noise). An
          * inconsistent innovation (z > 1: beyond the gate) is not thrown away but its variance raised to z^2 times
@@ -253,7 +293,7 @@ void ahrs_heading_update(orient_ahrs *e, orient_vec3 mag, orient_real dt_gyr)
     if (!first && dt < s->mag_corr_t) {
         r *= s->mag_corr_t / dt;
     }
-    hd->dist = !use || !field_ok;
+    hd->dist = !use || !field_ok || orient_fabs(hd->jump) > ORIENT_R(0.0);
     orient_real is = ORIENT_R(1.0) / (hd->var + r);
     orient_real kd = first ? ORIENT_R(1.0) : hd->var * is; /* the first sample sets the heading */
     turn_heading(hd, kd * err);
@@ -268,6 +308,7 @@ void ahrs_heading_update(orient_ahrs *e, orient_vec3 mag, orient_real dt_gyr)
         hd->pvv = hd->pvv > pmin ? hd->pvv : pmin;
     }
     orient_real f = ORIENT_R(1.0) - kd;
+    hd->res = err_raw - kd * err;
     hd->pdv *= f;
     hd->var = first ? r1 : hd->var * f;
     if (hd->n < ORIENT_R(1e6)) {
