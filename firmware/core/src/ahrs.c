@@ -272,20 +272,30 @@ uint32_t orient_ahrs_update_dt(orient_ahrs *ahrs, orient_real dt, orient_vec3 gy
     return step(e, first, dt, gyr, acc, mag);
 }
 
-orient_quat orient_ahrs_quat(const orient_ahrs *ahrs)
+/* the estimate, h (x) a (x) g in 9D, a (x) g otherwise (not yet renormalized) */
+static orient_quat estimate(const orient_ahrs *ahrs)
 {
-    orient_quat q;
     if (ahrs->mode == ORIENT_MODE_9D) {
         orient_quat ha = ahrs_qmul(&ahrs->head.h, &ahrs->incl.a);
-        q = ahrs_qmul(&ha, &ahrs->sd.g);
-    } else {
-        q = ahrs_qmul(&ahrs->incl.a, &ahrs->sd.g);
+        return ahrs_qmul(&ha, &ahrs->sd.g);
     }
+    return ahrs_qmul(&ahrs->incl.a, &ahrs->sd.g);
+}
+
+/* predict the output over the sensor's delay with the latest rate (the state itself is not changed); a function
+ * of its own so that the usual path (latency 0) keeps its values in registers */
+static orient_quat predicted(const orient_ahrs *ahrs)
+{
+    orient_quat q = orient_quat_mul(estimate(ahrs), orient_quat_exp(orient_vec3_scale(ahrs->sd.last_w, ahrs->s.latency)));
+    return orient_quat_normalize(q);
+}
+
+orient_quat orient_ahrs_quat(const orient_ahrs *ahrs)
+{
     if (ahrs->s.latency > ORIENT_R(0.0)) {
-        /* predict the output over the sensor's delay with the latest rate (the state itself is not changed) */
-        q = orient_quat_mul(q, orient_quat_exp(orient_vec3_scale(ahrs->sd.last_w, ahrs->s.latency)));
+        return predicted(ahrs);
     }
-    return ahrs_quat_renorm(q);
+    return ahrs_quat_renorm(estimate(ahrs));
 }
 
 orient_vec3 orient_ahrs_bias(const orient_ahrs *ahrs)

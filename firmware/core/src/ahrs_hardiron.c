@@ -39,6 +39,10 @@ void ahrs_hardiron_update(orient_ahrs *e, orient_vec3 mag)
 {
     const orient_ahrs_settings *s = &e->s;
     orient_ahrs_hardiron_state *hi = &e->hi;
+    orient_real span = hi->since;
+    if (hi->have_ref && span < AHRS_HI_PAIR_T) {
+        return; /* between pairs: nothing to do */
+    }
     orient_vec3 p = orient_quat_rotate(e->sd.g, mag);
     /* u: what a delay of the magnetometer against the gyro adds to p per second of delay; m(t - tau) ~
      * m + tau w x m, so the delay joins b as a fourth unknown and cannot masquerade as a hard iron */
@@ -49,10 +53,6 @@ void ahrs_hardiron_update(orient_ahrs *e, orient_vec3 mag)
         hi->ref_g = e->sd.g;
         hi->since = 0;
         hi->have_ref = true;
-        return;
-    }
-    orient_real span = hi->since;
-    if (span < AHRS_HI_PAIR_T) {
         return;
     }
     orient_real r1[9], d[9];
