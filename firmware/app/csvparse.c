@@ -221,3 +221,16 @@ done:
     *nslow = ns;
     return rc;
 }
+
+size_t orient_csv_count_lines(const char *buf, size_t len)
+{
+    const char *p = buf, *end = buf + len;
+    size_t n = 0;
+    while (p < end) {
+        const char *nl = (const char *)memchr(p, '\n', (size_t)(end - p));
+        if (!nl) break;
+        n++;
+        p = nl + 1;
+    }
+    return n;
+}

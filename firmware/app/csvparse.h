@@ -44,6 +44,9 @@ int orient_csv_parse_block(const char *buf, size_t begin, size_t len, int ncols,
                            double *out, size_t max_rows, int32_t *ends, int64_t *slow, size_t slow_cap,
                            size_t *nslow, size_t *rows, size_t *err_offset);
 
+/* The number of '\n' bytes in buf[0, len) (the rows of a block of whole lines), at memchr speed. */
+size_t orient_csv_count_lines(const char *buf, size_t len);
+
 #ifdef __cplusplus
 }
 #endif

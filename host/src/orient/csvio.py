@@ -67,6 +67,7 @@ PathOrFile = Union[str, "os.PathLike[str]", IO[str], IO[bytes]]
 
 
 _C_FN = None      # orient_csv_parse_block, once loaded
+_C_COUNT = None   # orient_csv_count_lines
 _C_TRIED = False  # whether loading it was tried
 _C_WHY = ""       # why it is not used, for backend()
 
@@ -74,7 +75,7 @@ _C_WHY = ""       # why it is not used, for backend()
 def _c_parser():
     """The C block parser where :data:`C_PARSER` allows it and the library loads (found as
     :func:`orient.estimator.library_path` finds it), else None."""
-    global _C_FN, _C_TRIED, _C_WHY
+    global _C_FN, _C_COUNT, _C_TRIED, _C_WHY
     want = C_PARSER
     if want is None and os.environ.get("ORIENT_CSV_C", "1") == "0":
         want = False
@@ -86,14 +87,17 @@ def _c_parser():
         try:
             from . import estimator
 
-            fn = estimator._load().orient_csv_parse_block
+            lib = estimator._load()
+            fn, count = lib.orient_csv_parse_block, lib.orient_csv_count_lines
         except (estimator.EstimatorUnavailable, AttributeError, OSError) as e:
             _C_WHY = str(e) if not isinstance(e, AttributeError) else f"the C library has no CSV parser: {e}"
         else:
             vp, sz = ctypes.c_void_p, ctypes.c_size_t
             fn.restype = ctypes.c_int
             fn.argtypes = [ctypes.c_char_p, sz, sz, ctypes.c_int, vp, ctypes.c_int, vp, sz, vp, vp, sz, vp, vp, vp]
-            _C_FN = fn
+            count.restype = ctypes.c_size_t
+            count.argtypes = [ctypes.c_char_p, ctypes.c_size_t]
+            _C_FN, _C_COUNT = fn, count
     if _C_FN is None and want:
         raise RuntimeError(f"orient.csvio: the C parser is required (C_PARSER = True) but unavailable: {_C_WHY}")
     return _C_FN
@@ -593,7 +597,8 @@ def _read(src: _Source, header_check, want, strict, check, keep, progress, what,
             if end:
                 if not block.isascii():
                     _check_utf8(block[:end], name, line_no)
-                nrows = block.count(b"\n", 0, end) + 1
+                # the rows (memchr in C, without the GIL, where the C parser is used; bytes.count is slower)
+                nrows = (_C_COUNT(block, end) if _c_parser() is not None else block.count(b"\n", 0, end)) + 1
                 queue.append((submit(memoryview(block)[:end], line_no, nrows), line_no, done_bytes - len(pending)))
                 line_no += nrows
                 while len(queue) > (workers if pool is not None else 0):
