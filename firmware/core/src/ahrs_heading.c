@@ -45,7 +45,7 @@ void ahrs_heading_init(orient_ahrs *e)
     hd->incons_t = 0;
     hd->e2 = 0;
     hd->vt = 0;
-    hd->res = hd->jump = hd->jump_t = hd->ds2 = 0;
+    hd->res = hd->jump = hd->jump_t = hd->ds2 = hd->dist_t = 0;
     hd->sn2 = hd->sd2 = FIELD_SIGMA * FIELD_SIGMA;
     hd->dist = true;
     hd->have_ref = false;
@@ -114,7 +114,14 @@ void ahrs_heading_update(orient_ahrs *e, orient_vec3 mag, orient_real dt_gyr)
     }
     hd->since = 0;
     if (s->tau_hi > ORIENT_R(0.0)) {
-        ahrs_hardiron_update(e, mag);
+        /* a field whose heading the gyro does not back (the last innovation gated or held out), or whose norm
+         * or dip fails while a hard-iron estimate is applied (which explains the sensor's own magnet), would
+         * teach a nearby magnet as hard iron: paused; one so for mag_new_t is either a new field or a hard iron
+         * the estimate lacks: learned again. (Before any estimate, a failing norm or dip is what an unlearned
+         * hard iron looks like.) */
+        if (hd->dist_t <= ORIENT_R(0.0) || hd->dist_t >= s->mag_new_t) {
+            ahrs_hardiron_update(e, mag);
+        }
         /* undo the estimated delay (m(t) = m_meas - delay w x m) where it is plausible, then the hard iron */
         orient_real dl = e->hi.delay;
         if (s->mag_delay_comp && dl > ORIENT_R(0.0) && dl < ORIENT_R(0.05)) {
@@ -293,7 +300,10 @@ void ahrs_heading_update(orient_ahrs *e, orient_vec3 mag, orient_real dt_gyr)
     if (!first && dt < s->mag_corr_t) {
         r *= s->mag_corr_t / dt;
     }
-    hd->dist = !use || !field_ok || orient_fabs(hd->jump) > ORIENT_R(0.0);
+    bool incons = !use || orient_fabs(hd->jump) > ORIENT_R(0.0);
+    hd->dist = incons || !field_ok;
+    bool have_hi = orient_fabs(e->hi.b.x) + orient_fabs(e->hi.b.y) + orient_fabs(e->hi.b.z) > ORIENT_R(0.0);
+    hd->dist_t = incons || (!field_ok && have_hi) ? hd->dist_t + dt : ORIENT_R(0.0);
     orient_real is = ORIENT_R(1.0) / (hd->var + r);
     orient_real kd = first ? ORIENT_R(1.0) : hd->var * is; /* the first sample sets the heading */
     turn_heading(hd, kd * err);

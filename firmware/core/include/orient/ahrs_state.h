@@ -147,6 +147,7 @@ typedef struct {
     orient_real res;           /* rad, the heading innovation left after the last update (what the next should be) */
     orient_real jump, jump_t;  /* rad, s: a step of the heading innovation held out as a disturbance, and since when */
     orient_real ds2;           /* rad^2, learned scatter of the innovation's steps between samples */
+    orient_real dist_t;        /* s the innovation has been gated/held out, or the field failed with a hard iron applied */
     orient_real since;         /* s since the last magnetometer sample used */
     bool dist, have_ref;
 } orient_ahrs_heading_state;
