@@ -167,10 +167,10 @@ m4f() {
     echo "   repository, see ../shared/datasets/README.md; or set ORIENT_M4F_TRACES=\"trace.csv ...\")"
   else
     local host_cc=${CC:-cc}
-    $cc "${cflags[@]}" "${tinc[@]}" "${hs[@]}" tests/mcu/trace_9d.c firmware/app/trace.c "${libs[@]}" -lm \
+    $cc "${cflags[@]}" "${tinc[@]}" "${hs[@]}" tests/mcu/trace_9d.c firmware/app/trace.c firmware/app/csvparse.c "${libs[@]}" -lm \
         -o "$dir/trace_9d.elf"
     $host_cc -O2 -std=c99 "${m4f_warn[@]}" -Ifirmware/core/include -Ifirmware/app tests/mcu/trace_9d.c \
-        firmware/app/trace.c firmware/core/src/*.c -lm -o "$dir/trace_9d_host"
+        firmware/app/trace.c firmware/app/csvparse.c firmware/core/src/*.c -lm -o "$dir/trace_9d_host"
     $host_cc -O2 -std=c99 "${m4f_warn[@]}" tests/mcu/compare_runs.c -lm -o "$dir/compare_runs"
     echo "   image $dir/trace_9d.elf: text $(arm-none-eabi-size "$dir/trace_9d.elf" | awk 'NR == 2 {print $1}') bytes (core, trace reader, newlib stdio)"
     local tr base

@@ -10,6 +10,7 @@
  * with EOVERFLOW on a file system with 64-bit inode numbers or directory offsets. */
 #define _FILE_OFFSET_BITS 64
 #include "trace.h"
+#include "csvparse.h"
 
 #include <errno.h>
 #include <float.h>
@@ -276,65 +277,6 @@ int orient_trace_open(orient_trace *tr, const char *path)
     return start(tr);
 }
 
-/*
- * Clinger's fast path (W. D. Clinger, "How to read floating point numbers accurately", PLDI 1990): a plain decimal
- * with at most 15 significant digits is an exact double m, and 10^k is exact for |k| <= 22, so one IEEE multiply or
- * divide gives the correctly rounded value, the very double strtod returns. That covers nearly every field of a
- * trace and takes the reader from ~75% strtod time to a fraction of it. Anything else returns false and goes to
- * strtod. Needs arithmetic in the type's own precision (FLT_EVAL_METHOD 0: SSE, ARM), else x87 double rounding.
- */
-static bool fast_decimal(const char *p, double *out)
-{
-#if defined(FLT_EVAL_METHOD) && FLT_EVAL_METHOD == 0
-    static const double p10[23] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,  1e8,  1e9,  1e10, 1e11,
-                                   1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
-    uint64_t m = 0;
-    int digits = 0, exp10 = 0, any = 0;
-    bool neg = false;
-    double x;
-    if (*p == '-' || *p == '+') neg = *p++ == '-';
-    for (; *p >= '0' && *p <= '9'; p++, any = 1) {
-        if (m == 0 && *p == '0') continue; /* leading zeros are not significant */
-        if (++digits > 15) return false;
-        m = m * 10u + (uint64_t)(*p - '0');
-    }
-    if (*p == '.') {
-        for (p++; *p >= '0' && *p <= '9'; p++, any = 1) {
-            exp10--;
-            if (m == 0 && *p == '0') continue;
-            if (++digits > 15) return false;
-            m = m * 10u + (uint64_t)(*p - '0');
-        }
-    }
-    if (!any) return false;
-    if (*p == 'e' || *p == 'E') {
-        int e = 0, eneg = 0, edig = 0;
-        p++;
-        if (*p == '-' || *p == '+') eneg = *p++ == '-';
-        for (; *p >= '0' && *p <= '9'; p++, edig++) {
-            if (e > 1000) return false;
-            e = e * 10 + (*p - '0');
-        }
-        if (!edig) return false;
-        exp10 += eneg ? -e : e;
-    }
-    if (*p != '\0') return false;
-    if (m == 0) {
-        *out = neg ? -0.0 : 0.0;
-        return true;
-    }
-    if (exp10 < -22 || exp10 > 22) return false;
-    x = (double)m; /* exact: m < 10^15 < 2^53 */
-    x = exp10 < 0 ? x / p10[-exp10] : x * p10[exp10];
-    *out = neg ? -x : x;
-    return true;
-#else
-    (void)p;
-    (void)out;
-    return false;
-#endif
-}
-
 /* One numeric field. 1 = a value in *v, 0 = not measured (empty or nan), -1 = error. */
 static int parse_number(orient_trace *tr, int col, char *field, double *v)
 {
@@ -342,7 +284,7 @@ static int parse_number(orient_trace *tr, int col, char *field, double *v)
     char tmp[64];
     double x;
     if (*s == '\0') return 0;
-    if (fast_decimal(s, &x)) {
+    if (orient_csv_decimal(s, strlen(s), &x) == 1) { /* the one decimal parser, shared with orient.csvio */
         if (col != F_T && fabs(x) > REAL_MAX)
             return fail(tr, "column '%s': '%s' is out of range", field_names[col], shown(s, tmp));
         *v = x;

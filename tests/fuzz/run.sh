@@ -23,7 +23,7 @@ flags=(-g -O1 -std=c99 -D_POSIX_C_SOURCE=200809L -fsanitize=fuzzer,address,undef
 # Sources each harness links (besides itself). Protocol harnesses need firmware/protocol/*.c.
 sources_for() {
   case "$1" in
-    fuzz_trace) echo "$root/firmware/app/trace.c" ;;
+    fuzz_trace) echo "$root/firmware/app/trace.c $root/firmware/app/csvparse.c" ;;
     fuzz_frame|fuzz_command) ls "$root"/firmware/protocol/*.c 2>/dev/null | tr '\n' ' ' ;;
     *) echo "" ;;
   esac
