@@ -15,15 +15,43 @@ void ahrs_incl_reset(orient_ahrs *e)
     in->lp = orient_vec3_make(0, 0, 0);
     in->lp1 = orient_vec3_make(0, 0, 0);
     in->n = 0;
+    in->ct = 0;
     in->var = ORIENT_R(1.0);
     in->dev2 = 0;
+}
+
+/* rotate a so that the filtered gravity points up: shortest rotation v -> (0, 0, 1); dt: the time since the last
+ * correction (for the in-motion bias loop, which runs once warm) */
+static void correct(orient_ahrs *e, orient_real dt, bool warm)
+{
+    orient_ahrs_incl_state *in = &e->incl;
+    orient_vec3 u = orient_quat_rotate(in->a, in->lp);
+    orient_real u2 = orient_vec3_dot(u, u);
+    orient_vec3 v = u2 > ORIENT_EPSILON && u2 < ORIENT_R(1.0) / ORIENT_EPSILON
+                        ? orient_vec3_scale(u, ORIENT_R(1.0) / orient_sqrt(u2))
+                        : orient_vec3_normalize(u); /* the general way for tiny or huge vectors */
+    orient_quat c;
+    orient_real cw2 = (v.z + ORIENT_R(1.0)) / 2;
+    if (cw2 > ORIENT_EPSILON) {
+        orient_real cw = orient_sqrt(cw2);
+        orient_real f = ORIENT_R(0.5) / cw;
+        c = orient_quat_make(cw, v.y * f, -v.x * f, 0);
+    } else {
+        c = orient_quat_make(0, 1, 0, 0); /* upside down: any horizontal axis */
+    }
+    in->a = ahrs_quat_renorm(ahrs_qmul(&c, &in->a)); /* c is a unit quaternion: |a| stays 1 to rounding */
+
+    if (e->s.tau_bias_motion > ORIENT_R(0.0) && warm) {
+        ahrs_bias_motion_update(e, c, dt);
+    }
 }
 
 void ahrs_incl_update(orient_ahrs *e, orient_vec3 acc, orient_real dt)
 {
     const orient_ahrs_settings *s = &e->s;
     orient_ahrs_incl_state *in = &e->incl;
-    orient_real n = orient_vec3_norm(acc);
+    /* acc passed the plausibility limit (|components| <= 1000 m/s^2), so its square cannot overflow */
+    orient_real n = orient_sqrt(orient_vec3_dot(acc, acc));
     if (!(n > ORIENT_R(0.0)) || (in->n > 0 && orient_fabs(n - s->gravity) > AHRS_ACC_REJECT)) {
         e->flags |= ORIENT_AHRS_ACC_REJECTED;
         return;
@@ -49,25 +77,13 @@ void ahrs_incl_update(orient_ahrs *e, orient_vec3 acc, orient_real dt)
     in->lp1 = orient_vec3_add(in->lp1, orient_vec3_scale(orient_vec3_sub(ai, in->lp1), k));
     in->lp = orient_vec3_add(in->lp, orient_vec3_scale(orient_vec3_sub(in->lp1, in->lp), k));
 
-    /* rotate a so that the filtered gravity points up: shortest rotation v -> (0, 0, 1) */
-    orient_vec3 u = orient_quat_rotate(in->a, in->lp);
-    orient_real u2 = orient_vec3_dot(u, u);
-    orient_vec3 v = u2 > ORIENT_EPSILON && u2 < ORIENT_R(1.0) / ORIENT_EPSILON
-                        ? orient_vec3_scale(u, ORIENT_R(1.0) / orient_sqrt(u2))
-                        : orient_vec3_normalize(u); /* the general way for tiny or huge vectors */
-    orient_quat c;
-    orient_real cw2 = (v.z + ORIENT_R(1.0)) / 2;
-    if (cw2 > ORIENT_EPSILON) {
-        orient_real cw = orient_sqrt(cw2);
-        orient_real f = ORIENT_R(0.5) / cw;
-        c = orient_quat_make(cw, v.y * f, -v.x * f, 0);
-    } else {
-        c = orient_quat_make(0, 1, 0, 0); /* upside down: any horizontal axis */
-    }
-    in->a = ahrs_quat_renorm(ahrs_qmul(&c, &in->a)); /* c is a unit quaternion: |a| stays 1 to rounding */
-
-    if (s->tau_bias_motion > ORIENT_R(0.0) && warm) {
-        ahrs_bias_motion_update(e, c, dt);
+    /* the correction of a, once warm at most every AHRS_INCL_PERIOD: the filtered vector moves by a fraction
+     * dt / tau_acc of its error per sample, so a correction every 2 samples at 200-300 Hz lags by one sample of that
+     * (the benchmark's family means did not move in the third decimal) */
+    in->ct += dt;
+    if (!warm || in->ct >= AHRS_INCL_PERIOD) {
+        correct(e, in->ct, warm);
+        in->ct = 0;
     }
     /* inclination variance (both axes): relaxes (with the filter's gain) to
      *   the filtered direction's noise,

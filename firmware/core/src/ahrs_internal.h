@@ -38,6 +38,9 @@
 /* m/s^2; | |acc| - g | beyond this: not used for the inclination. Effectively off: the averaging in frame I needs
  * the accelerations to cancel (BROAD trial 18, 6D: 0.60 deg; 6.8 deg with 60, 58 deg with 20) */
 #define AHRS_ACC_REJECT ORIENT_R(100.0)
+#ifndef AHRS_INCL_PERIOD
+#define AHRS_INCL_PERIOD ORIENT_R(0.006) /* s; the inclination correction runs at most this often once warm */
+#endif
 #define AHRS_MAG_PERIOD ORIENT_R(0.02) /* s; the magnetometer is used at 50 Hz at most */
 /* rad/s (20 deg/s); a new field is only counted while turning at least this fast */
 #define AHRS_MAG_NEW_MIN_GYR ORIENT_R(0.35)

@@ -110,6 +110,7 @@ typedef struct {
     orient_quat a;             /* frame I -> 6D earth frame (rotation about horizontal axes) */
     orient_vec3 lp1, lp;       /* accelerometer in frame I, first and second low-pass stage */
     orient_real n;             /* samples filtered so far (1/n gain for a fast start), capped */
+    orient_real ct;            /* s since the last correction of a */
     orient_real var;           /* rad^2, inclination error variance (uncertainty output) */
     orient_real dev2;          /* low-passed squared deviation of the accelerometer's direction from the vertical */
 } orient_ahrs_incl_state;
