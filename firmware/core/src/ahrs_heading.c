@@ -67,9 +67,15 @@ void ahrs_heading_forget_ref(orient_ahrs *e, orient_real change)
         /* a change c of the field turns the heading by up to c / (norm cos(dip)); sin^2(dip) of the reference */
         orient_real c2 = ORIENT_R(1.0) - hd->ref_dip * hd->ref_dip;
         c2 = c2 > ORIENT_R(0.01) ? c2 : ORIENT_R(0.01);
-        hd->var += change * change / (hd->ref_norm * hd->ref_norm * c2);
+        orient_real rc2 = change * change / (hd->ref_norm * hd->ref_norm);
+        hd->var += rc2 / c2;
+        /* the earth's field is the same: the reference, learned through the old correction, is off by at most
+         * the change (relative, in norm and in sin(dip)); it stays, with that much more variance (taking the next
+         * sample instead would take a disturbed one if the field is disturbed now) */
+        hd->ref_var += rc2;
+    } else {
+        e->head.have_ref = false;
     }
-    e->head.have_ref = false;
     e->head.jump = e->head.jump_t = 0;
     e->head.cand_t = 0;
     e->head.cand_norm = -1;
