@@ -70,9 +70,10 @@ void ahrs_heading_forget_ref(orient_ahrs *e, orient_real change)
         orient_real rc2 = change * change / (hd->ref_norm * hd->ref_norm);
         hd->var += rc2 / c2;
         /* the earth's field is the same: the reference, learned through the old correction, is off by at most
-         * the change (relative, in norm and in sin(dip)); it stays, with that much more variance (taking the next
-         * sample instead would take a disturbed one if the field is disturbed now) */
-        hd->ref_var += rc2;
+         * the change (relative, in norm and in sin(dip)); it stays, with that bound as its gate (3 sigma) added
+         * to its variance (taking the next sample instead would take a disturbed one if the field is disturbed
+         * now; the bound as 1 sigma lets one pass that is 60 % off and become the reference) */
+        hd->ref_var += rc2 / GATE2;
     } else {
         e->head.have_ref = false;
     }
