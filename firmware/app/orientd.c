@@ -44,6 +44,7 @@
 #include "orient/euler.h"
 #include "orient/mat3.h"
 #include "orient/quat.h"
+#include "orient/select.h"
 #include "replay.h"
 #include "orient/linux/serial.h"
 #include "orient/version.h"
@@ -676,39 +677,13 @@ static int trace_source(void *ctx, double t, orient_sim_input *out)
     return orient_sim_table_source(&d->table, d->src_hold ? d->rows[0].t : t - d->src_shift + 1e-6, out);
 }
 
-/* The k-th smallest of v[0..n) (v is reordered; Hoare's selection, expected O(n)). */
-static double select_kth(double *v, size_t n, size_t k)
-{
-    size_t lo = 0, hi = n - 1;
-    while (lo < hi) {
-        double pivot = v[lo + (hi - lo) / 2];
-        size_t i = lo, j = hi;
-        while (i <= j) {
-            while (v[i] < pivot) i++;
-            while (v[j] > pivot) j--;
-            if (i <= j) {
-                double t = v[i];
-                v[i] = v[j];
-                v[j] = t;
-                i++;
-                if (j == 0) break;
-                j--;
-            }
-        }
-        if (k <= j) hi = j;
-        else if (k >= i) lo = i;
-        else break;
-    }
-    return v[k];
-}
-
 /* The median of the intervals between the rows' times (n >= 2), or -1 without memory. */
 static double median_dt(const orient_sim_row *rows, size_t n)
 {
     double *dt = malloc((n - 1) * sizeof *dt), m;
     if (!dt) return -1.0;
     for (size_t i = 1; i < n; i++) dt[i - 1] = rows[i].t - rows[i - 1].t;
-    m = select_kth(dt, n - 1, (n - 1) / 2);
+    m = orient_select_kth(dt, n - 1, (n - 1) / 2);
     free(dt);
     return m;
 }

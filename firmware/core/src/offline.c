@@ -8,6 +8,7 @@
 #include "orient/error.h"
 #include "orient/interp.h"
 #include "orient/quat.h"
+#include "orient/select.h"
 
 #define PI_D 3.14159265358979323846
 #define OFFLINE_WORK_PER_SAMPLE 14 /* doubles: forward quaternion 4, U 3, V 1, scratch 6 */
@@ -147,37 +148,6 @@ static double wrap_pi(double a)
     return a;
 }
 
-/* k-th smallest of a[0..m) (partially reorders a); Hoare's selection, O(m) on average, deterministic pivots. */
-static double select_kth(double *a, size_t m, size_t k)
-{
-    size_t lo = 0, hi = m - 1;
-    while (lo < hi) {
-        double piv = a[lo + (hi - lo) / 2];
-        size_t i = lo, j = hi;
-        while (i <= j) {
-            while (a[i] < piv) i++;
-            while (a[j] > piv) j--;
-            if (i <= j) {
-                double tmp = a[i];
-                a[i] = a[j];
-                a[j] = tmp;
-                i++;
-                if (j == 0) break;
-                j--;
-            }
-        }
-        if (k <= j) hi = j;
-        else if (k >= i) lo = i;
-        else break;
-    }
-    return a[k];
-}
-
-static double median(double *a, size_t m)
-{
-    return m ? select_kth(a, m, m / 2) : 0.0;
-}
-
 static void sift_down(double *a, size_t i, size_t m)
 {
     for (;;) {
@@ -301,7 +271,7 @@ static void hard_iron_in_hindsight(size_t n, const double *mag, double *ws, doub
             double d[3] = {p[0] - h[0], p[1] - h[1], p[2] - h[2]};
             ws[m++] = fabs(sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) - R);
         }
-        scale = fmax(1.4826 * median(ws, m), 1e-3 * R);
+        scale = fmax(1.4826 * orient_median(ws, m), 1e-3 * R);
     }
     /* the spread of |m| without the offset, for the comparison */
     m = 0;
@@ -311,9 +281,9 @@ static void hard_iron_in_hindsight(size_t n, const double *mag, double *ws, doub
         if (isnan(p[0]) || isnan(p[1]) || isnan(p[2])) continue;
         ws[m++] = sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
     }
-    double med = median(ws, m);
+    double med = orient_median(ws, m);
     for (k = 0; k < m; k++) ws[k] = fabs(ws[k] - med);
-    double spread0 = 1.4826 * median(ws, m), hn = sqrt(h[0] * h[0] + h[1] * h[1] + h[2] * h[2]);
+    double spread0 = 1.4826 * orient_median(ws, m), hn = sqrt(h[0] * h[0] + h[1] * h[1] + h[2] * h[2]);
     if (hn >= 0.05 * R && scale < 0.5 * spread0) {
         hi[0] = h[0];
         hi[1] = h[1];
@@ -455,7 +425,7 @@ static void heading_segment(size_t n, const double *t, const double *mag, double
             double r = y[k] - (par[0] - par[1] * wU[3 * k] - par[2] * wU[3 * k + 1] - par[3] * wU[3 * k + 2] + wV[k]);
             absr[mm++] = fabs(r);
         }
-        scale = fmax(1.4826 * median(absr, mm), HF_MIN_SCALE);
+        scale = fmax(1.4826 * orient_median(absr, mm), HF_MIN_SCALE);
         for (k = 0; k < n; k++) {
             if (!(ws[k] > 0.0)) continue;
             double r = y[k] - (par[0] - par[1] * wU[3 * k] - par[2] * wU[3 * k + 1] - par[3] * wU[3 * k + 2] + wV[k]);
