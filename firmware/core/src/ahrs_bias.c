@@ -155,16 +155,10 @@ void ahrs_bias_rest_update(orient_ahrs *e, orient_vec3 gyr_lp, orient_real dt)
  * LP(R (x) u) (the low-passed products R_ia u_b) - a normalized LMS step (Haykin, "Adaptive Filter Theory", ch. 6)
  * with its own time constant tau_scale. Without rotation the regressor vanishes and M stays where it is.
  */
-void ahrs_bias_motion_update(orient_ahrs *e, orient_quat c, orient_real dt)
+void ahrs_bias_motion_update(orient_ahrs *e)
 {
     const orient_ahrs_settings *s = &e->s;
     orient_ahrs_bias_state *bs = &e->bias;
-    bs->c[0] += 2 * c.x;
-    bs->c[1] += 2 * c.y;
-    bs->dt += dt;
-    if (++bs->count < s->bias_decim || bs->dt < (orient_real)s->bias_decim * AHRS_BIAS_PERIOD) {
-        return;
-    }
     orient_real T = bs->dt, cx = bs->c[0], cy = bs->c[1];
     bs->count = 0;
     bs->dt = 0;

@@ -39,10 +39,13 @@ static void correct(orient_ahrs *e, orient_real dt, bool warm)
     } else {
         c = orient_quat_make(0, 1, 0, 0); /* upside down: any horizontal axis */
     }
-    in->a = ahrs_quat_renorm(ahrs_qmul(&c, &in->a)); /* c is a unit quaternion: |a| stays 1 to rounding */
+    /* c (x) a with c.z = 0; c is a unit quaternion: |a| stays 1 to rounding */
+    const orient_quat a = in->a;
+    in->a = ahrs_quat_renorm(orient_quat_make(c.w * a.w - c.x * a.x - c.y * a.y, c.w * a.x + c.x * a.w + c.y * a.z,
+                                              c.w * a.y - c.x * a.z + c.y * a.w, c.w * a.z + c.x * a.y - c.y * a.x));
 
     if (e->s.tau_bias_motion > ORIENT_R(0.0) && warm) {
-        ahrs_bias_motion_update(e, c, dt);
+        ahrs_bias_motion_add(e, c, dt);
     }
 }
 

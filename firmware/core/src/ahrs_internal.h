@@ -30,8 +30,8 @@
 /* rad/s; rate added to the scale loop's normalization (slow motion teaches little) */
 #define AHRS_SCALE_MIN_RATE ORIENT_R(2.6)
 /* s; the in-motion bias loop runs every bias_decim samples and at most every bias_decim times this (its low-pass
- * spans seconds: at 285 Hz, 10 samples instead of 5 leave the scores alone and cost 40 instructions less) */
-#define AHRS_BIAS_PERIOD ORIENT_R(0.01)
+ * spans seconds; bench_families' means moved by less than 1 % from every 5 samples to every 75 ms) */
+#define AHRS_BIAS_PERIOD ORIENT_R(0.015)
 #define AHRS_TAU_BIAS_REST ORIENT_R(10.0) /* s; slowest time constant of the bias filter at rest */
 #define AHRS_REST_TAU ORIENT_R(0.1) /* s; low-pass of gyro and accelerometer for rest detection */
 #define AHRS_REST_MIN_T ORIENT_R(0.5) /* s; still this long = rest (also the bias snapshot interval) */
@@ -139,8 +139,21 @@ void ahrs_bias_rest_begin(orient_ahrs *e);
 void ahrs_bias_rest_tick(orient_ahrs *e, orient_real dt);
 void ahrs_bias_rest_end(orient_ahrs *e);
 void ahrs_bias_rest_update(orient_ahrs *e, orient_vec3 gyr_lp, orient_real dt);
-/* c: the inclination correction just applied (rotation from the old to the new frame, quaternion) */
-void ahrs_bias_motion_update(orient_ahrs *e, orient_quat c, orient_real dt);
+/* the in-motion loop's update on the corrections summed since the last one (called by ahrs_bias_motion_add) */
+void ahrs_bias_motion_update(orient_ahrs *e);
+/* c: the inclination correction just applied (rotation from the old to the new frame, quaternion), over dt; the
+ * loop runs every bias_decim corrections and at least bias_decim x AHRS_BIAS_PERIOD apart (inline: the sum is all
+ * most calls do) */
+static inline void ahrs_bias_motion_add(orient_ahrs *e, orient_quat c, orient_real dt)
+{
+    orient_ahrs_bias_state *bs = &e->bias;
+    bs->c[0] += 2 * c.x;
+    bs->c[1] += 2 * c.y;
+    bs->dt += dt;
+    if (++bs->count >= e->s.bias_decim && bs->dt >= (orient_real)e->s.bias_decim * AHRS_BIAS_PERIOD) {
+        ahrs_bias_motion_update(e);
+    }
+}
 /* feed a world-frame correction c_world of the orientation q (applied over dt) back into the bias, time constant tau */
 void ahrs_bias_feedback(orient_ahrs *e, orient_quat q, orient_vec3 c_world, orient_real dt, orient_real tau);
 
