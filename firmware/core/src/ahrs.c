@@ -276,7 +276,7 @@ uint32_t orient_ahrs_update_dt(orient_ahrs *ahrs, orient_real dt, orient_vec3 gy
 static orient_quat estimate(const orient_ahrs *ahrs)
 {
     if (ahrs->mode == ORIENT_MODE_9D) {
-        orient_quat ha = ahrs_qmul(&ahrs->head.h, &ahrs->incl.a);
+        orient_quat ha = ahrs_qmul_z(&ahrs->head.h, &ahrs->incl.a);
         return ahrs_qmul(&ha, &ahrs->sd.g);
     }
     return ahrs_qmul(&ahrs->incl.a, &ahrs->sd.g);

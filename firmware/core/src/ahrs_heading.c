@@ -101,7 +101,7 @@ static void turn_heading(orient_ahrs_heading_state *hd, orient_real ang)
     } else {
         rz = orient_quat_make(orient_cos(ang / 2), 0, 0, orient_sin(ang / 2));
     }
-    hd->h = orient_quat_normalize(orient_quat_mul(rz, hd->h));
+    hd->h = ahrs_quat_renorm(ahrs_qmul_z(&rz, &hd->h)); /* both about z: h.x = h.y = 0 exactly */
 }
 
 void ahrs_heading_update(orient_ahrs *e, orient_vec3 mag, orient_real dt_gyr)
@@ -136,9 +136,9 @@ void ahrs_heading_update(orient_ahrs *e, orient_vec3 mag, orient_real dt_gyr)
         }
         mag = orient_vec3_sub(mag, e->hi.b);
     }
-    orient_quat q6 = orient_quat_mul(e->incl.a, e->sd.g);
+    orient_quat q6 = ahrs_qmul(&e->incl.a, &e->sd.g);
     orient_vec3 me = orient_quat_rotate(q6, mag);
-    orient_real norm = orient_vec3_norm(me);
+    orient_real norm = orient_sqrt(orient_vec3_dot(me, me)); /* |components| <= 10100 uT: no overflow */
     orient_real bh2 = me.x * me.x + me.y * me.y;
     if (!(norm > ORIENT_R(0.0)) || !(bh2 > ORIENT_R(1e-4) * norm * norm)) {
         e->flags |= ORIENT_AHRS_MAG_REJECTED; /* no field, or one pointing straight up/down: no heading in it */
@@ -217,8 +217,10 @@ void ahrs_heading_update(orient_ahrs *e, orient_vec3 mag, orient_real dt_gyr)
     }
 
     /* --- heading measurement --- */
-    orient_vec3 m9 = orient_quat_rotate(hd->h, me);
-    orient_real err = ahrs_atan2(m9.x, m9.y); /* the correction that turns the field's horizontal part north */
+    /* the horizontal part of me turned by h (about z: cos and sin of its angle from hw, hz) */
+    orient_real hc = hd->h.w * hd->h.w - hd->h.z * hd->h.z, hs = 2 * hd->h.w * hd->h.z;
+    orient_real m9x = hc * me.x - hs * me.y, m9y = hs * me.x + hc * me.y;
+    orient_real err = ahrs_atan2(m9x, m9y); /* the correction that turns the field's horizontal part north */
     orient_real err_raw = err;
     /* per-sample variance: noise, tilt error coupled through the dip (the filter's inclination variance, or what
      * the dip's scatter implies if that is more) and the floor */

@@ -75,6 +75,18 @@ static inline orient_quat ahrs_qmul(const orient_quat *pa, const orient_quat *pb
     return r;
 }
 
+/* h (x) q for a rotation h about z (h.x = h.y = 0: the heading correction, which every update keeps so exactly) */
+static inline orient_quat ahrs_qmul_z(const orient_quat *ph, const orient_quat *pq)
+{
+    const orient_real hw = ph->w, hz = ph->z;
+    orient_quat r;
+    r.w = hw * pq->w - hz * pq->z;
+    r.x = hw * pq->x - hz * pq->y;
+    r.y = hw * pq->y + hz * pq->x;
+    r.z = hw * pq->z + hz * pq->w;
+    return r;
+}
+
 /* q / |q| for a product of unit quaternions (|q|^2 - 1 within a few rounding errors): one Newton step for
  * 1/sqrt(|q|^2) about 1, error 3 d^2 / 8 below the rounding; anything else goes the general way */
 static inline orient_quat ahrs_quat_renorm(orient_quat q)
