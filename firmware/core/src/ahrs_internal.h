@@ -29,9 +29,6 @@
 #define AHRS_BIAS_MOTION_NOISE ORIENT_R(0.01)
 /* rad/s; rate added to the scale loop's normalization (slow motion teaches little) */
 #define AHRS_SCALE_MIN_RATE ORIENT_R(2.6)
-/* s; the in-motion bias loop runs every bias_decim samples and at most every bias_decim times this (its low-pass
- * spans seconds; bench_families' means moved by less than 1 % from every 5 samples to every 75 ms) */
-#define AHRS_BIAS_PERIOD ORIENT_R(0.015)
 #define AHRS_TAU_BIAS_REST ORIENT_R(10.0) /* s; slowest time constant of the bias filter at rest */
 #define AHRS_REST_TAU ORIENT_R(0.1) /* s; low-pass of gyro and accelerometer for rest detection */
 #define AHRS_REST_MIN_T ORIENT_R(0.5) /* s; still this long = rest (also the bias snapshot interval) */
@@ -154,15 +151,14 @@ void ahrs_bias_rest_update(orient_ahrs *e, orient_vec3 gyr_lp, orient_real dt);
 /* the in-motion loop's update on the corrections summed since the last one (called by ahrs_bias_motion_add) */
 void ahrs_bias_motion_update(orient_ahrs *e);
 /* c: the inclination correction just applied (rotation from the old to the new frame, quaternion), over dt; the
- * loop runs every bias_decim corrections and at least bias_decim x AHRS_BIAS_PERIOD apart (inline: the sum is all
- * most calls do) */
+ * loop runs every bias_decim corrections (inline: the sum is all most calls do) */
 static inline void ahrs_bias_motion_add(orient_ahrs *e, orient_quat c, orient_real dt)
 {
     orient_ahrs_bias_state *bs = &e->bias;
     bs->c[0] += 2 * c.x;
     bs->c[1] += 2 * c.y;
     bs->dt += dt;
-    if (++bs->count >= e->s.bias_decim && bs->dt >= (orient_real)e->s.bias_decim * AHRS_BIAS_PERIOD) {
+    if (++bs->count >= e->s.bias_decim) {
         ahrs_bias_motion_update(e);
     }
 }

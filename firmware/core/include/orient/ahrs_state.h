@@ -51,7 +51,7 @@ typedef struct {
     orient_real tau_bias_motion; /* s; forgetting time: the settled filter's time constant in such a direction
                                   * (faster while the bias is uncertain: about tau * (sigma_motion/sigma_init)^2) */
     int bias_decim;            /* the in-motion bias update runs every bias_decim inclination corrections (one
-                                * per accelerometer sample, at most one per 6 ms), at most every bias_decim x 15 ms */
+                                * per accelerometer sample, at most one per 6 ms) */
     orient_real bias_vertical_factor; /* weight of a pseudo-measurement that holds the world-vertical bias component
                                        * (relative to the horizontal ones); 0 = off */
     /* in-motion gyro scale-factor and cross-axis estimation, in the in-motion bias loop; tau_scale 0 = off */
