@@ -98,9 +98,13 @@ static inline orient_quat ahrs_quat_renorm(orient_quat q)
 
 /* atan2(y, x) without the library call (a fifth of its instructions): the octant reduced to [0, 1] and
  * Abramowitz & Stegun 4.4.49 (|error| <= 2e-8 rad there; in float 3.2e-7 rad against atan2f's 2.4e-7, measured on
- * 2e6 angles); zero, NaN and infinite arguments go to the library */
+ * 2e6 angles); zero, NaN and infinite arguments go to the library, and so does everything in double precision
+ * (2e-8 rad would be worse than atan2 there) */
 static inline orient_real ahrs_atan2(orient_real y, orient_real x)
 {
+#if ORIENT_DOUBLE
+    return orient_atan2(y, x);
+#else
     orient_real ax = orient_fabs(x), ay = orient_fabs(y);
     orient_real mx = ax > ay ? ax : ay, mn = ax > ay ? ay : ax;
     if (!(mx > ORIENT_R(0.0)) || !(mx < ORIENT_R(1e30))) {
@@ -122,6 +126,7 @@ static inline orient_real ahrs_atan2(orient_real y, orient_real x)
         r = ORIENT_PI - r;
     }
     return y < ORIENT_R(0.0) ? -r : r;
+#endif
 }
 
 /* rotation matrix (row-major) of a unit quaternion */

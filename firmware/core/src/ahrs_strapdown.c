@@ -44,11 +44,16 @@ void ahrs_strapdown_integrate(orient_ahrs *e, orient_vec3 w, orient_real dt)
     }
     case ORIENT_INTEGRATOR_EXP:
     default: {
-        /* orient_quat_integrate's exp map inline: below 0.2 rad per step cos(th/2) and sin(th/2)/th by their series
-         * to th^4 (the first dropped terms th^6/46080 and th^6/645120: below 1.5e-9), a Newton-step
-         * renormalization; larger steps (or non-finite ones) go the general way */
+        /* orient_quat_integrate's exp map inline: below 0.2 rad per step (float; 0.01 rad in double) cos(th/2) and
+         * sin(th/2)/th by their series to th^4 (the first dropped terms th^6/46080 and th^6/645120: below 1.5e-9,
+         * in double 2e-17), a Newton-step renormalization; larger steps (or non-finite ones) go the general way */
         orient_real th2 = th.x * th.x + th.y * th.y + th.z * th.z;
-        if (th2 < ORIENT_R(0.04)) {
+#if ORIENT_DOUBLE
+        const orient_real series_max = 1e-4;
+#else
+        const orient_real series_max = ORIENT_R(0.04);
+#endif
+        if (th2 < series_max) {
             orient_quat p;
             p.w = ORIENT_R(1.0) - th2 * (ORIENT_R(0.125) - th2 * (ORIENT_R(1.0) / ORIENT_R(384.0)));
             orient_real k = ORIENT_R(0.5) - th2 * (ORIENT_R(1.0) / ORIENT_R(48.0) - th2 * (ORIENT_R(1.0) / ORIENT_R(3840.0)));
