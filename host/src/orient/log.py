@@ -73,8 +73,11 @@ COLUMNS = ("t", "host_time", "seq", "qw", "qx", "qy", "qz", "roll", "pitch", "ya
 FLUSH_PERIOD_S = 0.5
 DECODE_PERIOD_S = 0.05      # bytes are decoded in batches at least this often (and every DECODE_BYTES)
 DECODE_BYTES = 1 << 18
-READ_GATHER_BYTES = 2048    # after a read smaller than this the reader waits READ_GATHER_S before the next one
-READ_GATHER_S = 0.001
+# After a read smaller than READ_GATHER_BYTES the reader waits READ_GATHER_S before the next one: fewer, larger reads
+# (8 kHz full frames: 28-31 % of a core with 2 KiB / 1 ms, 18-23 % with these), far within the ~34 ms that a pty and
+# orientd's send ring hold at 1 MB/s; a frame's host_time is late by at most READ_GATHER_S (docs/HOST.md).
+READ_GATHER_BYTES = 8192
+READ_GATHER_S = 0.003
 LATE_US = 1_000_000         # a frame at most this far behind the newest (and within SEQ_WINDOW) is late, not a restart
 QUAT_NORM_TOL = 1e-3        # as the trace reader's: a quaternion further from unit is not one
 INVALID_QUAT = 1
