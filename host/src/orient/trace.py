@@ -177,6 +177,23 @@ def _trace_header(table: Table) -> None:
                          "(traces are ENU, CONVENTIONS.md)")
 
 
+def _first_not_increasing(t: np.ndarray, prev_t: float) -> Optional[tuple]:
+    """(row, previous t) of the first row of a block whose t does not exceed the one before it (the block's first row
+    against ``prev_t``, the last t of the block before; NaN compares False), or None."""
+    prev = np.empty(len(t))
+    prev[0] = prev_t
+    prev[1:] = t[:-1]
+    back = np.flatnonzero(t <= prev)
+    return (int(back[0]), float(prev[back[0]])) if back.size else None
+
+
+def _first_partly_empty(cols: Sequence[np.ndarray]) -> Optional[int]:
+    """The first row where some but not all of the columns are NaN, or None."""
+    nan = [np.isnan(c) for c in cols]
+    partial = np.flatnonzero(np.logical_or.reduce(nan) & ~np.logical_and.reduce(nan))
+    return int(partial[0]) if partial.size else None
+
+
 class _TraceChecks:
     """The row checks of a trace, block by block (the earliest bad row of a block is reported; blocks come in
     order, so that is the earliest of the file)."""
@@ -198,26 +215,18 @@ class _TraceChecks:
         bad_t = np.flatnonzero(np.isnan(t))
         if bad_t.size:
             problems.append((int(bad_t[0]), 1, "column 't' is empty or nan: every sample needs a time"))
-        prev = np.empty(n)
-        prev[0] = self.prev_t
-        prev[1:] = t[:-1]
-        back = np.flatnonzero(t <= prev)  # NaN compares False: the missing-time problem above
-        if back.size:
-            r = int(back[0])
-            problems.append((r, 2, f"t = {float(t[r])!r} does not increase (previous row t = {float(prev[r])!r})"))
-        del prev
+        back = _first_not_increasing(t, self.prev_t)  # NaN compares False: the missing-time problem above
+        if back:
+            r, before = back
+            problems.append((r, 2, f"t = {float(t[r])!r} does not increase (previous row t = {before!r})"))
         for label, group in _GROUPS:
             if group[0] not in v:
                 continue
-            nan = [np.isnan(v[c]) for c in group]
-            anyn = np.logical_or.reduce(nan)
-            alln = np.logical_and.reduce(nan)
-            partial = np.flatnonzero(anyn & ~alln)
-            if partial.size:
-                r = int(partial[0])
-                empty = [c for c, e in zip(group, nan) if e[r]]
+            r = _first_partly_empty([v[c] for c in group])
+            if r is not None:
+                empty = [c for c in group if math.isnan(v[c][r])]
                 problems.append((r, 3, f"{label} partly measured: {', '.join(empty)} empty or nan but not "
-                                       f"{', '.join(c for c, e in zip(group, nan) if not e[r])}"))
+                                       f"{', '.join(c for c in group if c not in empty)}"))
         if "qw" in v:
             norm = np.sqrt(v["qw"] ** 2 + v["qx"] ** 2 + v["qy"] ** 2 + v["qz"] ** 2)
             bad = np.flatnonzero(np.abs(norm - 1.0) > _QUAT_NORM_TOL)  # NaN rows compare False: not measured
@@ -355,17 +364,13 @@ class _LogChecks:
         bad = np.flatnonzero(~np.isfinite(t))
         if bad.size:
             problems.append((int(bad[0]), "column 't' is empty or not finite"))
-        prev = np.empty(n)
-        prev[0] = self.prev_t
-        prev[1:] = t[:-1]
-        back = np.flatnonzero(t <= prev)
-        if back.size:
-            r = int(back[0])
-            problems.append((r, f"t does not increase ({prev[r]:.9g} then {t[r]:.9g})"))
-        nan = [np.isnan(v[c]) for c in QUAT_COLUMNS]
-        partial = np.flatnonzero(np.logical_or.reduce(nan) & ~np.logical_and.reduce(nan))
-        if partial.size:
-            problems.append((int(partial[0]), "quaternion partly empty"))
+        back = _first_not_increasing(t, self.prev_t)
+        if back:
+            r, before = back
+            problems.append((r, f"t does not increase ({before:.9g} then {t[r]:.9g})"))
+        partial = _first_partly_empty([v[c] for c in QUAT_COLUMNS])
+        if partial is not None:
+            problems.append((partial, "quaternion partly empty"))
         if problems:
             r, msg = min(problems, key=lambda p: p[0])
             raise TraceError(f"{ch.name}:{ch.first_line + r}: {msg}")
