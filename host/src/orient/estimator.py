@@ -29,20 +29,16 @@ from typing import Any, List, Mapping, Optional, Sequence, Tuple
 
 import numpy as np
 
+from orient.protocol import FLAG_NAMES
+from orient.protocol import MODES as _MODE_BY_ID
+
 __all__ = ["Estimator", "estimate", "EstimatorUnavailable", "library_path", "MODES", "FLAGS"]
 
-MODES = ("gyro", "6d", "9d")  # orient_mode: ORIENT_MODE_GYRO = 0, 6D = 1, 9D = 2 (orient/ahrs.h)
+MODES = tuple(_MODE_BY_ID[i] for i in sorted(_MODE_BY_ID))  # orient_mode order: gyro, 6d, 9d (orient/ahrs.h)
 
-# The ORIENT_AHRS_* status bits (orient/ahrs.h; tests/python/test_python_api.py checks them against the header).
-FLAGS = {
-    "INITIALIZED": 1 << 0,
-    "REST": 1 << 1,
-    "ACC_REJECTED": 1 << 2,
-    "MAG_REJECTED": 1 << 3,
-    "MAG_USED": 1 << 4,
-    "GAP": 1 << 5,
-    "BAD_INPUT": 1 << 6,
-}
+# The ORIENT_AHRS_* status bits (orient/ahrs.h), by name: bit i is orient.protocol.FLAG_NAMES[i], the one list of
+# them on the Python side (tests/python/test_python_api.py checks them against the header).
+FLAGS = {name.upper(): 1 << i for i, name in enumerate(FLAG_NAMES)}
 
 _LIBNAMES = {"darwin": "liborient_capi.dylib", "win32": "orient_capi.dll"}
 LIBNAME = _LIBNAMES.get(sys.platform, "liborient_capi.so")
