@@ -131,3 +131,22 @@ def test_estimator_offline_refusals(trace, tmp_path, capsys):
     assert "orient smooth" in capsys.readouterr().err and not (tmp_path / "out.csv").exists()
     assert main(["smooth", str(trace), "-o", str(tmp_path / "x.csv"), "--set", "no_such=1"]) == 2
     assert "no_such" in capsys.readouterr().err
+
+
+BROAD = REPO.parent / "shared" / "datasets" / "broad"
+
+
+@pytest.mark.skipif(not BROAD.is_dir(), reason=f"BROAD data not present at {BROAD} (../shared absent)")
+def test_broad_attached_phone_hard_iron_in_hindsight(tmp_path):
+    """BROAD trial 27: a vibrating phone lies on the IMU, a field offset fixed to the body over a narrow range of
+    orientations (no sphere fit pins it down). The offline heading takes the online estimator's gyro-aided hard
+    iron after the whole recording: bench_families.py shows 1.05 deg 9D total (6.41 without it, online 3.95)."""
+    from imusim.importers import import_broad
+    from orient.trace import write_trace
+
+    tr = import_broad(BROAD / "27_disturbed_phone_vibration_B.hdf5")
+    path = tmp_path / "broad27.csv"
+    write_trace(path, tr)
+    off = score(table(replay(path, "9d", "--offline"))[:, 1:5], tr.quat, tr.moving)
+    on = score(table(replay(path, "9d"))[:, 1:5], tr.quat, tr.moving)
+    assert off.total_deg < 2.0 and off.total_deg < 0.6 * on.total_deg, (off, on)

@@ -291,23 +291,39 @@ static void hard_iron_in_hindsight(size_t n, const double *mag, double *ws, doub
     }
 }
 
-static void heading_segment(size_t n, const double *t, const double *mag, double *quat, double *bias, double *stdv,
-                            uint32_t *flags, const double *wq, const double *wU, const double *wV, double *ws,
-                            double ref_norm, double ref_dip, const double hi[3]);
+/* The fit's outcome over a stretch: the clean samples' count and the sum of their squared robust scale (rad^2). */
+typedef struct {
+    double clean, ss;
+} fit_score;
 
-/* Heading from every clean magnetometer sample, in hindsight, on top of the joined 6D estimate in quat[] (and its
- * forward pass in wq[]). The carrier (the forward heading on the joined inclination) drifts in heading by
- * u . (b - b_hat) (u: the body's up, b_hat: the forward pass's bias estimate, b: the true bias), so the heading
- * correction is d(t) = d0 - U(t) . b + V(t), U = integral of u, V = integral of u . b_hat. A robust weighted
- * least-squares fit of (d0, b) to the heading each clean field sample implies, with a zero-phase smoothing of its
- * residuals (what the constant-bias model misses), gives the correction at every row. */
-static void heading_in_hindsight(size_t n, const double *t, const double *mag, double *quat, double *bias, double *stdv,
-                                 uint32_t *flags, const double *wq, const double *wU, const double *wV, double *ws)
+static fit_score heading_segment(size_t n, const double *t, const double *mag, double *quat, double *bias,
+                                 double *stdv, uint32_t *flags, const double *wq, const double *wU, const double *wV,
+                                 double *ws, double ref_norm, double ref_dip, const double hi[3], int dry);
+
+/* The robust spread (median absolute deviation) of the field's norm with the offset hi taken out. */
+static double norm_mad(size_t n, const double *mag, const double hi[3], double *ws)
 {
     size_t k, m = 0;
-    if (!mag) return;
-    double hi[3] = {0.0, 0.0, 0.0};
-    hard_iron_in_hindsight(n, mag, ws, hi);
+    for (k = 0; k < n; k++) {
+        double p[3];
+        mag_row(mag + 3 * k, hi, p);
+        if (isnan(p[0]) || isnan(p[1]) || isnan(p[2])) continue;
+        ws[m++] = sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
+    }
+    double med = orient_median(ws, m);
+    for (k = 0; k < m; k++) ws[k] = fabs(ws[k] - med);
+    return orient_median(ws, m);
+}
+
+/* The heading fit with the offset hi: reference norm and dip of the recording, then one fit per stretch between
+ * gaps (the rotation lost in a gap turns the carrier's heading by an unknown angle). dry: only score the fit
+ * (outputs untouched). Returns the score summed over the stretches; clean 0 where the field is unusable. */
+static fit_score heading_with(size_t n, const double *t, const double *mag, double *quat, double *bias,
+                              double *stdv, uint32_t *flags, const double *wq, const double *wU, const double *wV,
+                              double *ws, const double hi[3], int dry)
+{
+    fit_score tot = {0.0, 0.0};
+    size_t k, m = 0;
     /* reference norm and dip: the densest quarter of the recording's values */
     for (k = 0; k < n; k++) {
         double p[3];
@@ -315,9 +331,9 @@ static void heading_in_hindsight(size_t n, const double *t, const double *mag, d
         if (isnan(p[0]) || isnan(p[1]) || isnan(p[2])) continue;
         ws[m++] = sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
     }
-    if (m < 3) return;
+    if (m < 3) return tot;
     double ref_norm = shorth(ws, m);
-    if (!(ref_norm > 0)) return;
+    if (!(ref_norm > 0)) return tot;
     m = 0;
     for (k = 0; k < n; k++) {
         double p[3];
@@ -329,20 +345,60 @@ static void heading_in_hindsight(size_t n, const double *t, const double *mag, d
         ws[m++] = asin(fmax(-1.0, fmin(1.0, -mw[2] / nm)));
     }
     double ref_dip = shorth(ws, m);
-    /* one fit per stretch between gaps: the rotation lost in a gap turns the carrier's heading by an unknown angle */
     size_t s0 = 0;
     for (k = 1; k <= n; k++) {
         if (k < n && !(flags[k] & ORIENT_AHRS_GAP)) continue;
-        heading_segment(k - s0, t + s0, mag + 3 * s0, quat + 4 * s0, bias + 3 * s0, stdv + 2 * s0, flags + s0,
-                        wq + 4 * s0, wU + 3 * s0, wV + s0, ws, ref_norm, ref_dip, hi);
+        fit_score f = heading_segment(k - s0, t + s0, mag + 3 * s0, quat + 4 * s0, bias + 3 * s0, stdv + 2 * s0,
+                                      flags + s0, wq + 4 * s0, wU + 3 * s0, wV + s0, ws, ref_norm, ref_dip, hi, dry);
+        tot.clean += f.clean;
+        tot.ss += f.ss;
         s0 = k;
     }
+    return tot;
 }
 
-static void heading_segment(size_t n, const double *t, const double *mag, double *quat, double *bias, double *stdv,
-                            uint32_t *flags, const double *wq, const double *wU, const double *wV, double *ws,
-                            double ref_norm, double ref_dip, const double hi[3])
+/* Heading from every clean magnetometer sample, in hindsight, on top of the joined 6D estimate in quat[] (and its
+ * forward pass in wq[]). The carrier (the forward heading on the joined inclination) drifts in heading by
+ * u . (b - b_hat) (u: the body's up, b_hat: the forward pass's bias estimate, b: the true bias), so the heading
+ * correction is d(t) = d0 - U(t) . b + V(t), U = integral of u, V = integral of u . b_hat. A robust weighted
+ * least-squares fit of (d0, b) to the heading each clean field sample implies, with a zero-phase smoothing of its
+ * residuals (what the constant-bias model misses), gives the correction at every row.
+ * The field offset fixed to the body (hard iron): the sphere fit where it clearly explains the recording; else
+ * the online estimator's hard iron at the end of a forward 9D pass (hi_online: gyro-aided, it needs no wide range
+ * of orientations, which a sphere fit does) where it does not widen the field norm's spread (a magnet attached for
+ * part of the recording is learned as an offset that does) and leaves the field's headings about as consistent
+ * with the gyro (the fit's robust scale at most 1.25 times, over at least 3/4 as many clean samples); else none. */
+static void heading_in_hindsight(size_t n, const double *t, const double *mag, double *quat, double *bias, double *stdv,
+                                 uint32_t *flags, const double *wq, const double *wU, const double *wV, double *ws,
+                                 const double hi_online[3])
 {
+    static const double zero[3] = {0.0, 0.0, 0.0};
+    if (!mag) return;
+    double hi[3] = {0.0, 0.0, 0.0};
+    hard_iron_in_hindsight(n, mag, ws, hi);
+    int sphere = fabs(hi[0]) + fabs(hi[1]) + fabs(hi[2]) > 0.0;
+    if (!sphere && hi_online && fabs(hi_online[0]) + fabs(hi_online[1]) + fabs(hi_online[2]) > 0.0 &&
+        norm_mad(n, mag, hi_online, ws) <= norm_mad(n, mag, zero, ws)) {
+        fit_score f0 = heading_with(n, t, mag, quat, bias, stdv, flags, wq, wU, wV, ws, zero, 1);
+        fit_score f1 = heading_with(n, t, mag, quat, bias, stdv, flags, wq, wU, wV, ws, hi_online, 1);
+        /* mean squared scale per clean sample; a quarter larger still passes: over a narrow range of orientations
+         * an offset turns the headings by an almost constant angle the fit cannot see (scale within a few %),
+         * where a wrong offset on a turning body scatters them (x2-6 on the Inria phones) */
+        if (f1.clean >= 0.75 * f0.clean && f1.clean > 0 &&
+            f1.ss / f1.clean <= 1.5625 * f0.ss / fmax(f0.clean, 1.0)) {
+            hi[0] = hi_online[0];
+            hi[1] = hi_online[1];
+            hi[2] = hi_online[2];
+        }
+    }
+    (void)heading_with(n, t, mag, quat, bias, stdv, flags, wq, wU, wV, ws, hi, 0);
+}
+
+static fit_score heading_segment(size_t n, const double *t, const double *mag, double *quat, double *bias,
+                                 double *stdv, uint32_t *flags, const double *wq, const double *wU, const double *wV,
+                                 double *ws, double ref_norm, double ref_dip, const double hi[3], int dry)
+{
+    fit_score score = {0.0, 0.0};
     size_t k;
     /* clean samples: within the gates (widened while too few pass); ws[k] = 1 for a clean row, 0 else */
     double gn = HF_NORM_GATE, gd = HF_DIP_GATE;
@@ -364,7 +420,7 @@ static void heading_segment(size_t n, const double *t, const double *mag, double
         }
         if (clean >= HF_MIN_CLEAN) break;
     }
-    if (clean < 3) return; /* no usable field: the 6D estimate stands (flags say the magnetometer was not used) */
+    if (clean < 3) return score; /* no usable field: the 6D estimate stands (flags say the magnetometer was not used) */
 
     /* heading corrections the clean samples imply, unwrapped along time: ws[n + k] */
     double *y = ws + n, *wt = ws + 2 * n, prev = 0.0;
@@ -434,6 +490,10 @@ static void heading_segment(size_t n, const double *t, const double *mag, double
         }
     }
 
+    score.clean = (double)clean;
+    score.ss = (double)clean * scale * scale;
+    if (dry) return score;
+
     /* zero-phase smoothing of the weighted residuals: forward sums in ws[3n..] (S_wr, S_w, S_wrr) then backward */
     double *fs = ws + 3 * n; /* 3 per row: the caller gives 6 n in all */
     double s_r = 0.0, s_w = 0.0, s_rr = 0.0;
@@ -490,6 +550,7 @@ static void heading_segment(size_t n, const double *t, const double *mag, double
         flags[k] |= ORIENT_AHRS_MAG_USED;
         if (!(wt[k] > 0.0) && !isnan(mag[3 * k])) flags[k] |= ORIENT_AHRS_MAG_REJECTED;
     }
+    return score;
 }
 
 size_t orient_offline_work_size(size_t n, orient_mode mode)
@@ -618,6 +679,13 @@ int orient_offline_run(const orient_ahrs_settings *settings, orient_mode mode, s
         std[2 * k + 0] = (1.0 - wi) * sqrt(vif) + wi * sqrt(vib);
         std[2 * k + 1] = (1.0 - wh) * sqrt(vhf) + wh * sqrt(vhb);
     }
-    if (nine) heading_in_hindsight(n, t, mag, quat, bias, std, flags, wq, wU, wV, ws);
+    if (nine && mag) {
+        /* the online hard-iron estimate after the whole recording: a forward 9D pass */
+        orient_batch b9;
+        orient_batch_init(&b9, settings, ORIENT_MODE_9D);
+        for (k = 0; k < n; k++) (void)step(&b9, +1, n, k, 0.0, t, gyr, acc, mag);
+        double hi_online[3] = {(double)b9.ahrs.hi.b.x, (double)b9.ahrs.hi.b.y, (double)b9.ahrs.hi.b.z};
+        heading_in_hindsight(n, t, mag, quat, bias, std, flags, wq, wU, wV, ws, hi_online);
+    }
     return ORIENT_OK;
 }

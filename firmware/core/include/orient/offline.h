@@ -31,7 +31,10 @@
  *     heading std is the spread of the clean samples' headings about the smoothed curve near the row (the global
  *     robust scale where the field is sparse), plus the fit's own uncertainty.
  *     Before that, a field offset fixed to the body (hard iron) is taken out where a sphere fit to all the
- *     recording's field samples clearly explains them (offset >= 5 % of the field, the norm's spread halved).
+ *     recording's field samples clearly explains them (offset >= 5 % of the field, the norm's spread halved);
+ *     else the online estimator's gyro-aided hard iron after a forward 9D pass over the whole recording (it needs
+ *     no wide range of orientations), where it does not widen the norm's spread and leaves the field's headings
+ *     about as consistent with the gyro (the heading fit's robust scale at most 1.25 times).
  * Flags: the forward pass's ORIENT_AHRS_GAP and ORIENT_AHRS_BAD_INPUT (they describe the input row), OR-ed with
  * the state flags (initialized, rest, rejections) of both passes; in 9D MAG_USED on every row once the heading
  * comes from the field, MAG_REJECTED on the field samples the heading fit left out.
@@ -39,7 +42,8 @@
  * Memory: no heap; the caller gives the outputs (9 doubles and one uint32_t per sample) and, in 9D, a work area of
  * 14 doubles per sample (orient_offline_work_size); about 3 * sizeof(orient_batch) of stack. A whole file at
  * once: 76 B per sample in 6D, 188 B in 9D (a 200 Hz hour: 135 MB).
- * Cost: 5 estimator passes (6D), plus the heading fit's 6 passes over the field samples in 9D.
+ * Cost: 5 estimator passes (6D); in 9D one more (a forward 9D pass, for its hard iron) and the heading fit's
+ * passes over the field samples (up to three fits: two to choose the hard iron, one to apply).
  * Deterministic: the same input gives the same output, bit for bit.
  */
 #ifndef ORIENT_OFFLINE_H
