@@ -46,11 +46,6 @@ void ahrs_bias_reset_motion(orient_ahrs *e)
     bs->c[0] = bs->c[1] = 0;
 }
 
-/* Mean variance of the bias components (uncertainty output). */
-orient_real ahrs_bias_var_mean(const orient_ahrs *e)
-{
-    return (e->bias.p[0] + e->bias.p[3] + e->bias.p[5]) / 3;
-}
 
 /* Gyro bias loop: a correction c (rotation vector, world frame, applied as q <- exp(c) (x) q) means the gyro
  * integrated by -q^-1 c too much; feed that back into the bias (bias -= c_body / tau). */
@@ -182,16 +177,17 @@ void ahrs_bias_motion_update(orient_ahrs *e)
     if (s->tau_scale > ORIENT_R(0.0)) {
         /* the latest corrected rate stands for the interval (the low-pass spans seconds, the interval ~10 ms) */
         const orient_real wv[3] = {e->sd.last_w.x, e->sd.last_w.y, e->sd.last_w.z};
+        const orient_real *m = bs->gm;
+        const orient_real mw[3] = {m[0] * wv[0] + m[1] * wv[1] + m[2] * wv[2],
+                                   m[3] * wv[0] + m[4] * wv[1] + m[5] * wv[2],
+                                   m[6] * wv[0] + m[7] * wv[1] + m[8] * wv[2]};
         for (int j = 0; j < 2; j++) {
-            orient_real rm = 0;
             for (int i = 0; i < 3; i++) {
                 for (int l = 0; l < 3; l++) {
-                    orient_real v = r[3 * j + i] * wv[l];
-                    r[8 + 9 * j + 3 * i + l] = v;
-                    rm += v * bs->gm[3 * i + l];
+                    r[8 + 9 * j + 3 * i + l] = r[3 * j + i] * wv[l];
                 }
             }
-            r[26 + j] = rm;
+            r[26 + j] = r[3 * j] * mw[0] + r[3 * j + 1] * mw[1] + r[3 * j + 2] * mw[2]; /* (R M w)_j */
         }
         nr = 28;
     }

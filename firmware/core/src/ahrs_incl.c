@@ -86,22 +86,25 @@ void ahrs_incl_update(orient_ahrs *e, orient_vec3 acc, orient_real dt)
     in->ct += dt;
     if (!warm || in->ct >= AHRS_INCL_PERIOD) {
         correct(e, in->ct, warm);
+        /* the variance below moves with the filter's gain over the interval since the last correction
+         * (once per correction: the same relaxation, a fraction of the cost) */
+        orient_real kv = warm ? ahrs_gain(in->ct, tau) : k;
         in->ct = 0;
+        /* inclination variance (both axes): relaxes (with the filter's gain) to
+         *   the filtered direction's noise,
+         * + what the non-gravity accelerations leave in the average. The error is e = H2 a with H2 = 1/(1 + s tau)^2
+         *   (the cascade), and the two stages differ by lp1 - lp = (H1 - H2) a = tau de/dt; for white accelerations
+         *   var(H1 a - H2 a) = var(H1 a) - var(H2 a) = var(H2 a) (Re H1 H2* = |H2|^2), so the stages' squared angle
+         *   |lp1 x lp|^2 / |lp|^4 is the error's variance itself; for the bounded velocity of real motion (spectrum
+         *   rising with frequency) it is an upper bound,
+         * + the error of the horizontal gyro bias: a bias error b turns frame I at b, which the cascade follows with
+         *   its ramp lag 2 tau, (2 tau)^2 var(b) per axis */
+        orient_vec3 cr = orient_vec3_cross(in->lp1, in->lp);
+        orient_real l2 = orient_vec3_dot(in->lp, in->lp);
+        orient_real dev2 = l2 > ORIENT_R(0.0) ? orient_vec3_dot(cr, cr) / (l2 * l2) : ORIENT_R(0.0);
+        orient_real lag2 = 8 * tau * tau * ahrs_bias_var_mean(e);
+        in->var += kv * (s->acc_dir_noise * s->acc_dir_noise + dev2 + lag2 - in->var);
     }
-    /* inclination variance (both axes): relaxes (with the filter's gain) to
-     *   the filtered direction's noise,
-     * + what the non-gravity accelerations leave in the average. The error is e = H2 a with H2 = 1/(1 + s tau)^2
-     *   (the cascade), and the two stages differ by lp1 - lp = (H1 - H2) a = tau de/dt; for white accelerations
-     *   var(H1 a - H2 a) = var(H1 a) - var(H2 a) = var(H2 a) (Re H1 H2* = |H2|^2), so the stages' squared angle
-     *   |lp1 x lp|^2 / |lp|^4 is the error's variance itself; for the bounded velocity of real motion (spectrum
-     *   rising with frequency) it is an upper bound,
-     * + the error of the horizontal gyro bias: a bias error b turns frame I at b, which the cascade follows with
-     *   its ramp lag 2 tau, (2 tau)^2 var(b) per axis */
-    orient_vec3 cr = orient_vec3_cross(in->lp1, in->lp);
-    orient_real l2 = orient_vec3_dot(in->lp, in->lp);
-    orient_real dev2 = l2 > ORIENT_R(0.0) ? orient_vec3_dot(cr, cr) / (l2 * l2) : ORIENT_R(0.0);
-    orient_real lag2 = 8 * tau * tau * ahrs_bias_var_mean(e);
-    in->var += k * (s->acc_dir_noise * s->acc_dir_noise + dev2 + lag2 - in->var);
     if (!e->initialized && e->mode == ORIENT_MODE_6D) {
         e->initialized = true;
     }

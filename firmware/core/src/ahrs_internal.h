@@ -148,7 +148,11 @@ void ahrs_incl_update(orient_ahrs *e, orient_vec3 acc, orient_real dt);
 /* bias */
 void ahrs_bias_init(orient_ahrs *e);
 void ahrs_bias_reset_motion(orient_ahrs *e); /* forget the in-motion loop's filter state (new orientation) */
-orient_real ahrs_bias_var_mean(const orient_ahrs *e);
+/* mean variance of the bias components (uncertainty output; inline: every sample's prediction uses it) */
+static inline orient_real ahrs_bias_var_mean(const orient_ahrs *e)
+{
+    return (e->bias.p[0] + e->bias.p[3] + e->bias.p[5]) / 3;
+}
 void ahrs_bias_rest_begin(orient_ahrs *e);
 void ahrs_bias_rest_tick(orient_ahrs *e, orient_real dt);
 void ahrs_bias_rest_end(orient_ahrs *e);
