@@ -118,3 +118,21 @@ def test_broad_trial(tmp_path):
     # bench_broad.py shows about 1.0 deg (9D total) and 0.36 deg (6D inclination) on this trial
     assert s9.total_deg < 1.5, s9
     assert s6.inclination_deg < 0.55, s6
+
+
+INRIA = REPO.parent / "shared" / "datasets" / "inria"
+
+
+@pytest.mark.skipif(not INRIA.is_dir(), reason=f"Inria phone data not present at {INRIA} (../shared absent)")
+def test_inria_phone_trial():
+    """A phone family trial end to end: raw iPhone 4S gyro with its turn-on bias, motion from the first sample, the
+    magnetometer on a fraction of the rows."""
+    from orient.trace import read_trace
+
+    path = INRIA / "Thibaud_iPhone4S_NoDist_AR.csv"
+    tr = read_trace(path)
+    s9 = score(replay(path, "9d")[:, 1:5], tr.quat, tr.moving)
+    s6 = score(replay(path, "6d")[:, 1:5], tr.quat, tr.moving)
+    # bench_families.py --trials shows about 2.8 deg (9D total; VQF 4.1) and 1.3 deg (6D inclination) on this trial
+    assert s9.total_deg < 4.5, s9
+    assert s6.inclination_deg < 2.0, s6
