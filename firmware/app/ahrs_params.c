@@ -10,7 +10,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-typedef enum { P_REAL, P_DOUBLE, P_INT, P_BOOL } ptype;
+typedef enum { P_REAL, P_BOOL } ptype;
 
 typedef struct {
     const char *name;
@@ -25,18 +25,10 @@ typedef struct {
  * Ranges only keep values physically meaningful (time constants >= 0, thresholds >= 0); 0 disables where the
  * settings header says so. */
 static const param params[] = {
-    {"max_gap", P_DOUBLE, offsetof(orient_ahrs_settings, max_gap), 1e-6, 1e9},
-    R_(tau_acc, 0, 1e6), R_(tau_acc_rest, 0, 1e6),
-    R_(gravity, 0.1, 1e3), R_(bias_clip, 0, 10), R_(bias_sigma_init, 0, 10),
-    R_(bias_sigma_motion, 1e-9, 10), R_(tau_bias_motion, 1e-6, 1e6),
-    {"bias_decim", P_INT, offsetof(orient_ahrs_settings, bias_decim), 1, 1000},
-    R_(bias_vertical_factor, 0, 1e6),
-    R_(tau_scale, 0, 1e6), R_(scale_clip, 0, 1), R_(cross_clip, 0, 1),
-    R_(rest_th_gyr, 0, 1e3), R_(rest_th_acc, 0, 1e3),
-    R_(rest_th_tilt, 0, 3.2), R_(mag_new_t, 0, 1e6), R_(tau_mag_ref, 0, 1e6),
-    R_(tau_hi, 0, 1e6),
+    R_(tau_acc, 0, 1e6), R_(tau_scale, 0, 1e6), R_(tau_hi, 0, 1e6),
     {"mag_delay_comp", P_BOOL, offsetof(orient_ahrs_settings, mag_delay_comp), 0, 1},
-    R_(gyr_max, 1e-3, 1e6), R_(gyr_noise, 0, 10), R_(acc_dir_noise, 0, 10), R_(mag_noise, 0, 10),
+    R_(gyr_max, 1e-3, 1e6), R_(gyr_noise, 0, 10), R_(bias_sigma_init, 0, 10), R_(bias_sigma_motion, 1e-9, 10),
+    R_(scale_clip, 0, 1), R_(cross_clip, 0, 1), R_(acc_dir_noise, 0, 10), R_(mag_noise, 0, 10),
     R_(mag_floor, 0, 10), R_(mag_corr_t, 0, 1e6),
 };
 
@@ -70,16 +62,14 @@ int orientd_ahrs_param_set(orient_ahrs_settings *s, const char *assignment, char
         snprintf(err, errlen, "--set %s: '%.40s' is not a number", p->name, v);
         return -1;
     }
-    if (!(x >= p->lo && x <= p->hi) || ((p->type == P_INT || p->type == P_BOOL) && x != floor(x))) {
+    if (!(x >= p->lo && x <= p->hi) || (p->type == P_BOOL && x != floor(x))) {
         snprintf(err, errlen, "--set %s: %.40s is outside [%g, %g]%s", p->name, v, p->lo, p->hi,
-                 p->type == P_INT || p->type == P_BOOL ? " or not a whole number" : "");
+                 p->type == P_BOOL ? " or not a whole number" : "");
         return -1;
     }
     char *base = (char *)s + p->off;
     switch (p->type) {
     case P_REAL: *(orient_real *)(void *)base = (orient_real)x; break;
-    case P_DOUBLE: *(double *)(void *)base = x; break;
-    case P_INT: *(int *)(void *)base = (int)x; break;
     case P_BOOL: *(bool *)(void *)base = x != 0; break;
     }
     return 0;

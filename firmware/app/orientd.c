@@ -217,7 +217,7 @@ static void build_status(const orientd *d, orient_msg_status *s)
      * (non-finite after calibration, out of order) shows as BAD_INPUT here too, instead of the flags of the last
      * sample it did use (orient_ahrs_flags), which would report a frozen estimate as healthy. */
     s->est_flags = (uint16_t)(d->samples > 0 ? d->est_flags : orient_ahrs_flags(&d->ahrs));
-    /* No sample for longer than a gap (the estimator's default max_gap, 0.1 s, and at least 5 periods): the estimate
+    /* No sample for longer than a gap (the estimator's AHRS_MAX_GAP, 0.1 s, and at least 5 periods): the estimate
      * is not being updated, whatever the last sample's flags said; STATUS says GAP until samples come again. */
     if (d->have_t) {
         double since = (double)now_us(d) * 1e-6 - d->last_t, gap = 5.0 * d->period;

@@ -1,6 +1,6 @@
 /* SPDX-License-Identifier: MIT */
 /*
- * replay.c - `orientd --replay TRACE|- [--mode gyro|6d|9d] [--integrator euler|exp|exp-coning] [--max-gap S]
+ * replay.c - `orientd --replay TRACE|- [--mode gyro|6d|9d] [--integrator euler|exp|exp-coning]
  *            [--latency S] [--set NAME=VALUE]... [--offline]` (--set: any estimator setting by name, see ahrs_params.h;
  *            --offline: the forward-backward estimate of the whole trace, orient/offline.h, same output format)
  *
@@ -28,7 +28,7 @@ static int usage(const char *why)
 {
     fprintf(stderr,
             "orientd: %s\nusage: orientd --replay TRACE|- [--mode gyro|6d|9d] [--integrator euler|exp|exp-coning] "
-            "[--max-gap S] [--latency S] [--set NAME=VALUE]... [--offline]\n",
+            "[--latency S] [--set NAME=VALUE]... [--offline]\n",
             why);
     return 2;
 }
@@ -198,15 +198,6 @@ int orientd_replay_main(int argc, char **argv)
             else if (strcmp(m, "exp") == 0) settings.integrator = ORIENT_INTEGRATOR_EXP;
             else if (strcmp(m, "exp-coning") == 0) settings.integrator = ORIENT_INTEGRATOR_EXP_CONING;
             else return usage("--integrator must be euler, exp or exp-coning");
-        } else if (strcmp(a, "--max-gap") == 0) {
-            if (i + 1 >= argc) return usage("--max-gap needs a time in seconds");
-            char *end = NULL;
-            errno = 0;
-            double g = strtod(argv[++i], &end);
-            if (errno || end == argv[i] || *end != '\0' || !(g > 0) || g > 1e9) {
-                return usage("--max-gap must be a positive number of seconds");
-            }
-            settings.max_gap = g;
         } else if (strcmp(a, "--latency") == 0) {
             if (i + 1 >= argc) return usage("--latency needs a time in seconds");
             char *end = NULL;

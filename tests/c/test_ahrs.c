@@ -77,9 +77,7 @@ static void test_constant_rate_exact(void)
 static void test_jitter_and_gap(void)
 {
     orient_ahrs e;
-    orient_ahrs_settings s = orient_ahrs_default_settings;
-    s.max_gap = 0.05;
-    orient_ahrs_init(&e, &s, ORIENT_MODE_GYRO);
+    orient_ahrs_init(&e, NULL, ORIENT_MODE_GYRO); /* a gap: longer than 5 nominal steps and than 0.1 s */
     orient_vec3 w = v3(0, 0, 1.0);
     /* jittered time steps: the integrated angle follows the actual t differences */
     double t = 0;
@@ -199,13 +197,13 @@ static void test_rest_and_bias(void)
 }
 
 /* A rotation that starts slowly out of rest (rate ramping up at 0.01 rad/s^2 about x): the gyro deviations stay
- * far below rest_th_gyr, so only the tilt it causes ends rest; the bias learned from the first moments of the ramp
+ * far below the rest threshold (0.08 rad/s), so only the tilt it causes (0.6 deg) ends rest; the bias learned from the first moments of the ramp
  * is undone. Returns the largest bias error (rad/s) after rest has ended. */
-static double slow_start_bias_error(const orient_ahrs_settings *s)
+static double slow_start_bias_error(void)
 {
     const orient_vec3 bias = v3(0.004, -0.003, 0.002);
     orient_ahrs e;
-    orient_ahrs_init(&e, s, ORIENT_MODE_6D);
+    orient_ahrs_init(&e, NULL, ORIENT_MODE_6D);
     orient_quat truth = orient_quat_identity();
     double worst = 0, dt = 0.01;
     bool left_rest = false;
@@ -227,11 +225,10 @@ static double slow_start_bias_error(const orient_ahrs_settings *s)
 
 static void test_slow_start_is_not_bias(void)
 {
-    orient_ahrs_settings plain = orient_ahrs_default_settings;
-    plain.rest_th_tilt = 0;
-    double with = slow_start_bias_error(NULL), without = slow_start_bias_error(&plain);
-    CHECK_MSG(with < 0.004, "bias error after a slow start: %g rad/s (without the tilt check: %g)", with, without);
-    CHECK_MSG(without > 2 * with, "the tilt check should matter here: %g vs %g rad/s", with, without);
+    /* without the tilt check (when it could still be turned off, rest_th_tilt = 0) the error was more than twice
+     * the bound */
+    double with = slow_start_bias_error();
+    CHECK_MSG(with < 0.004, "bias error after a slow start: %g rad/s", with);
 }
 
 static void test_acc_disturbance(void)
@@ -485,12 +482,13 @@ static void test_hard_iron(void)
     CHECK_MSG(worst_late < 2.0, "heading error with a hard iron, after 90 s: %g deg", worst_late);
 }
 
-/* Inclination change that an accelerometer offset appearing at rest (0.05 m/s^2 along x, 0.29 deg: below
- * rest_th_tilt, so it stays rest) causes within 20 s, for the given tau_acc_rest. */
-static double rest_offset_tilt(orient_real tau_acc_rest)
+/* Inclination change that an accelerometer offset appearing at rest (0.05 m/s^2 along x, 0.29 deg: below the
+ * rest tilt threshold, 0.6 deg, so it stays rest) causes within 20 s, with the given tau_acc (the time constant in
+ * motion; at rest the longer of it and the fixed 10 s). */
+static double rest_offset_tilt(orient_real tau_acc)
 {
     orient_ahrs_settings s = orient_ahrs_default_settings;
-    s.tau_acc_rest = tau_acc_rest;
+    s.tau_acc = tau_acc;
     orient_ahrs e;
     orient_ahrs_init(&e, &s, ORIENT_MODE_6D);
     const double dt = 0.01;
@@ -505,10 +503,14 @@ static double rest_offset_tilt(orient_real tau_acc_rest)
 static void test_rest_keeps_tilt(void)
 {
     /* at rest the tilt found in motion (where frame I averages a body-fixed accelerometer offset away) is kept with
-     * the longer tau_acc_rest; with it off (0: tau_acc throughout) the estimate follows the offset within seconds */
-    double off = rest_offset_tilt(0), on = rest_offset_tilt(orient_ahrs_default_settings.tau_acc_rest);
-    CHECK_MSG(off > 0.25 && off < 0.33, "offset followed with tau_acc: %g deg, expected about 0.29", off);
-    CHECK_MSG(on < 0.75 * off && on > 0.025, "offset followed with tau_acc_rest: %g deg (tau_acc: %g)", on, off);
+     * the longer rest time constant (10 s): after 20 s it has followed well under the offset's full 0.29 deg (with
+     * tau_acc, 2.5 s, at rest too, when that could still be set, it followed 0.25 .. 0.33 deg) */
+    const double full = atan(0.05 / 9.81) / DEG;
+    double on = rest_offset_tilt(orient_ahrs_default_settings.tau_acc);
+    CHECK_MSG(on < 0.75 * full && on > 0.025, "offset followed at rest: %g deg (the offset: %g)", on, full);
+    /* with tau_acc beyond the rest time constant it applies at rest too: slower still */
+    double slow = rest_offset_tilt(ORIENT_R(40.0));
+    CHECK_MSG(slow < on, "offset followed at rest with tau_acc 40 s: %g deg (default: %g)", slow, on);
 }
 
 int main(void)

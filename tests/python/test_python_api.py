@@ -59,7 +59,7 @@ def awkward_trace(tmp_path: Path, t0: float = 0.0, truth: bool = True) -> Path:
     tr.acc[[90, 1500, 1501, 1502]] = np.nan  # no accelerometer here
     tr.mag[600:900] = np.nan              # a 1.5 s magnetometer outage (besides its lower rate)
     tr.t = tr.t.copy()
-    tr.t[1800:] += 0.5                    # a time gap longer than max_gap
+    tr.t[1800:] += 0.5                    # a time gap (longer than 0.1 s and 5 steps)
     tr.t += t0
     if not truth:
         tr.quat = None
@@ -166,7 +166,7 @@ def test_batches_in_pieces_equal_one_run_and_replay_with_settings(tmp_path):
 
     path = awkward_trace(tmp_path)
     tr = orient.read_trace(path)
-    settings = dict(tau_acc=2.5, rest_th_gyr=0.02, bias_decim=2, mag_delay_comp=False)
+    settings = dict(tau_acc=2.0, tau_scale=0.0, gyr_noise=0.0003, mag_delay_comp=False)
     whole = orient.estimate(tr.t, tr.gyr, tr.acc, tr.mag, mode="9d", **settings)
     est = orient.Estimator("9d", **settings)
     cuts = [0, 1, 333, 1799, 1800, 2400, len(tr)]

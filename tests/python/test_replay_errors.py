@@ -126,7 +126,7 @@ def test_well_formed_trace_still_replays(tmp_path):
         ("tau_acc=fast", "'fast' is not a number"),
         ("tau_acc=nan", "is not a number"),
         ("tau_acc=-1", "outside"),
-        ("bias_decim=2.5", "not a whole number"),
+        ("mag_delay_comp=0.5", "not a whole number"),
     ],
 )
 def test_bad_set_argument(assignment, words):
@@ -154,10 +154,13 @@ def test_set_changes_the_estimator(tmp_path):
     def tilt_deg(q):
         return math.degrees(2 * math.asin(min(1.0, math.hypot(q[1], q[2]))))
 
-    # still, so after 0.5 s it is rest again, where tau_acc_rest (default 10 s) applies
-    default, same = last_w(), last_w("--set", "tau_acc_rest=10")
-    fast = last_w("--set", "tau_acc=0.5", "--set", "tau_acc_rest=0.5")
+    # tau_acc 10 s: the 1/n start (until tau_acc worth of samples) lasts the whole 10 s trace, so the two stages
+    # are running averages and sample j's weight is ln(N / j): the tilted 70 % weigh 1 - a + a ln a = 0.339
+    # (a = 0.3), which turns the average by atan2(0.339 sin 30, 0.661 + 0.339 cos 30) = 10.07 deg
+    default, same = last_w(), last_w("--set", "tau_acc=2.5")
+    slow = last_w("--set", "tau_acc=10")
     assert same == default
-    assert 29 < tilt_deg(fast) <= 30.5, tilt_deg(fast)
-    assert tilt_deg(default) < tilt_deg(fast) - 5, (tilt_deg(default), tilt_deg(fast))
+    assert abs(tilt_deg(slow) - 10.07) < 0.05, tilt_deg(slow)
+    # the default (2.5 s, warm after 2.5 s, then at rest the longer 10 s) follows further
+    assert tilt_deg(default) > tilt_deg(slow) + 3, (tilt_deg(default), tilt_deg(slow))
     assert run(["--replay", str(path), "--set", "mag_delay_comp=true"]).returncode == 0

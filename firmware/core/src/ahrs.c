@@ -21,36 +21,25 @@
 #include "orient/vec3.h"
 
 /*
- * Defaults: one set for all sensors, rates and trials. Time constants and thresholds were tuned on the BROAD
- * benchmark (bench/bench_broad.py) with all twelve trials together (coordinate search on the mean scores);
- * latency stays 0 because it is a property of a sensor, not of the filter. The noise figures are those of typical MEMS
- * consumer IMUs (gyro noise density ~0.01 deg/s/sqrt(Hz); the BMI160 datasheet gives 0.007).
+ * Defaults: one set for all sensors, rates and trials. The time constants were tuned on the BROAD benchmark
+ * (bench/bench_broad.py) with all twelve trials together (coordinate search on the mean scores); latency stays 0
+ * because it is a property of a sensor, not of the filter. The sensor figures are those of typical MEMS consumer
+ * IMUs (gyro noise density ~0.01 deg/s/sqrt(Hz); the BMI160 datasheet gives 0.007). The model's fixed constants
+ * (former settings) are in ahrs_internal.h.
  */
 const orient_ahrs_settings orient_ahrs_default_settings = {
     .integrator = ORIENT_INTEGRATOR_EXP,
-    .max_gap = 0.1,
-    .gyr_max = ORIENT_R(139.6), /* 8000 deg/s: twice the range of a 4000 deg/s part */
     .tau_acc = ORIENT_R(2.5),
-    .tau_acc_rest = ORIENT_R(10.0),
-    .gravity = ORIENT_R(9.81),
-    .bias_clip = ORIENT_R(0.2), /* 11.5 deg/s: a vertical bias of +-10 deg/s can be learned */
-    .bias_sigma_init = ORIENT_R(0.005),     /* 0.29 deg/s */
-    .bias_sigma_motion = ORIENT_R(0.0002), /* 0.011 deg/s */
-    .tau_bias_motion = ORIENT_R(4.0),
-    .bias_decim = 5, /* 4 costs 4 % more per update for the same scores */
-    .bias_vertical_factor = ORIENT_R(0.1),
     .tau_scale = ORIENT_R(0.4),
-    .scale_clip = ORIENT_R(0.03),
-    .cross_clip = ORIENT_R(0.02),
-    .rest_th_gyr = ORIENT_R(0.08),
-    .rest_th_acc = ORIENT_R(0.8),
-    .rest_th_tilt = ORIENT_R(0.01), /* 0.6 deg; the long run (test_longrun) needs it: 0.005 .. 0.01 */
-    .mag_new_t = ORIENT_R(20.0),
-    .tau_mag_ref = ORIENT_R(20.0),
     .tau_hi = ORIENT_R(200.0),
     .mag_delay_comp = false,
     .latency = ORIENT_R(0.0),
+    .gyr_max = ORIENT_R(139.6), /* 8000 deg/s: twice the range of a 4000 deg/s part */
     .gyr_noise = ORIENT_R(0.00017), /* 0.01 deg/s/sqrt(Hz) */
+    .bias_sigma_init = ORIENT_R(0.005),     /* 0.29 deg/s */
+    .bias_sigma_motion = ORIENT_R(0.0002), /* 0.011 deg/s */
+    .scale_clip = ORIENT_R(0.03),
+    .cross_clip = ORIENT_R(0.02),
     .acc_dir_noise = ORIENT_R(0.005),
     .mag_noise = ORIENT_R(0.01),
     .mag_floor = ORIENT_R(0.05),
@@ -75,7 +64,7 @@ void orient_ahrs_init(orient_ahrs *ahrs, const orient_ahrs_settings *settings, o
     e->t_last = 0.0;
     e->have_t = false;
     e->dt_nom = 0;
-    e->gap_th = (orient_real)e->s.max_gap;
+    e->gap_th = AHRS_MAX_GAP;
     e->sd.last_w = orient_vec3_make(0, 0, 0);
     ahrs_bias_init(e);
     ahrs_rest_init(e);
@@ -121,7 +110,7 @@ void orient_ahrs_set_mode(orient_ahrs *ahrs, orient_mode mode)
  * gyr_max): a reading beyond them is a fault, flagged ORIENT_AHRS_BAD_INPUT and not used. */
 #define AHRS_ACC_MAX ORIENT_R(1000.0) /* m/s^2, about 100 g */
 #define AHRS_MAG_MAX ORIENT_R(10000.0) /* uT (the earth's field is 25-65 uT; magnetometers saturate below 5000) */
-/* A step longer than this many nominal steps (and than settings.max_gap) is a gap. */
+/* A step longer than this many nominal steps (and than AHRS_MAX_GAP) is a gap. */
 #define AHRS_GAP_STEPS ORIENT_R(5.0)
 
 static bool finite_below(const orient_vec3 *v, orient_real lim)
@@ -143,7 +132,7 @@ static void track_step(orient_ahrs *e, orient_real dt)
         e->dt_nom = dt < up ? dt : up;
     }
     orient_real th = AHRS_GAP_STEPS * e->dt_nom;
-    orient_real floor = (orient_real)e->s.max_gap;
+    orient_real floor = AHRS_MAX_GAP;
     e->gap_th = th > floor ? th : floor;
 }
 
@@ -176,7 +165,7 @@ static uint32_t step(orient_ahrs *e, bool first, orient_real dt, orient_vec3 gyr
             e->sd.prev_dtheta = orient_vec3_make(0, 0, 0);
             /* what the sensor turned meanwhile is unknown: widen the uncertainty by the latest rate and a bias-clip
              * drift over the gap, and where that is more than a few degrees let the filters start afresh */
-            orient_real drift = (orient_vec3_norm(e->sd.last_w) + s->bias_clip) * dt;
+            orient_real drift = (orient_vec3_norm(e->sd.last_w) + AHRS_BIAS_CLIP) * dt;
             orient_real v = drift * drift;
             e->incl.var += v;
             e->head.var += v;

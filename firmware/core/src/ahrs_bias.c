@@ -58,15 +58,15 @@ void ahrs_bias_feedback(orient_ahrs *e, orient_quat q, orient_vec3 c_world, orie
 {
     orient_ahrs_bias_state *bs = &e->bias;
     orient_vec3 cb = orient_quat_rotate(orient_quat_conj(q), c_world);
-    orient_real lim = e->s.bias_clip * dt; /* clip the implied rate disagreement to bias_clip */
+    orient_real lim = AHRS_BIAS_CLIP * dt; /* clip the implied rate disagreement to AHRS_BIAS_CLIP */
     orient_real k = ORIENT_R(1.0) / tau;
-    bs->b.x = ahrs_clamp(bs->b.x - k * ahrs_clamp(cb.x, lim), e->s.bias_clip);
-    bs->b.y = ahrs_clamp(bs->b.y - k * ahrs_clamp(cb.y, lim), e->s.bias_clip);
-    bs->b.z = ahrs_clamp(bs->b.z - k * ahrs_clamp(cb.z, lim), e->s.bias_clip);
+    bs->b.x = ahrs_clamp(bs->b.x - k * ahrs_clamp(cb.x, lim), AHRS_BIAS_CLIP);
+    bs->b.y = ahrs_clamp(bs->b.y - k * ahrs_clamp(cb.y, lim), AHRS_BIAS_CLIP);
+    bs->b.z = ahrs_clamp(bs->b.z - k * ahrs_clamp(cb.z, lim), AHRS_BIAS_CLIP);
 }
 
 /* A rotation that starts slowly looks like rest until its rate leaves the thresholds (or, tilting, until
- * rest_th_tilt), and the rest filter learns it as bias meanwhile (the long run's ramps out of its still
+ * AHRS_REST_TH_TILT), and the rest filter learns it as bias meanwhile (the long run's ramps out of its still
  * periods: up to 0.025 rad/s of false bias, 8 deg of error). So the bias is snapshotted every rest_min_t while
  * at rest, and when rest ends it goes back to the oldest of ORIENT_AHRS_REST_SNAPS snapshots (taken that many
  * rest_min_t earlier, or at the start of a shorter rest). */
@@ -121,9 +121,9 @@ void ahrs_bias_rest_update(orient_ahrs *e, orient_vec3 gyr_lp, orient_real dt)
     kx = kx > kmin ? kx : kmin;
     ky = ky > kmin ? ky : kmin;
     kz = kz > kmin ? kz : kmin;
-    bs->b.x += kx * ahrs_clamp(gyr_lp.x - bs->b.x, s->bias_clip);
-    bs->b.y += ky * ahrs_clamp(gyr_lp.y - bs->b.y, s->bias_clip);
-    bs->b.z += kz * ahrs_clamp(gyr_lp.z - bs->b.z, s->bias_clip);
+    bs->b.x += kx * ahrs_clamp(gyr_lp.x - bs->b.x, AHRS_BIAS_CLIP);
+    bs->b.y += ky * ahrs_clamp(gyr_lp.y - bs->b.y, AHRS_BIAS_CLIP);
+    bs->b.z += kz * ahrs_clamp(gyr_lp.z - bs->b.z, AHRS_BIAS_CLIP);
     /* covariance: (I - K) P (I - K) + K R K with K diagonal (exact on the diagonal) */
     orient_real cx = ORIENT_R(1.0) - kx, cy = ORIENT_R(1.0) - ky, cz = ORIENT_R(1.0) - kz;
     P[0] *= cx;
@@ -148,7 +148,7 @@ void ahrs_bias_rest_update(orient_ahrs *e, orient_vec3 gyr_lp, orient_real dt)
  * a 3-state Kalman filter; its vertical pseudo-measurement here only shapes the covariance). A bias error d
  * drifts the 6D frame at R d (R: body -> earth); the correction that the accelerometer keeps applying is that
  * drift seen through the same low-pass as the accelerometer: c/T = -LP(R (b - b_est)). So y = -c/T + LP(R b_est)
- * = LP(R) b, a linear measurement of b in its horizontal (x, y) rows. Run every bias_decim samples on the summed
+ * = LP(R) b, a linear measurement of b in its horizontal (x, y) rows. Run every AHRS_BIAS_DECIM samples on the summed
  * corrections (the low-pass spans seconds; this keeps the cost per sample low).
  * Scale-factor and cross-axis errors drift the frame the same way: with the rate used w = u + M u, an error dM of
  * the correction matrix drifts it at -R dM u, so the same innovation also measures M through the regressor
@@ -209,7 +209,7 @@ void ahrs_bias_motion_update(orient_ahrs *e)
     /* Kalman prediction: the bias is a random walk that raises the variance by sigma_motion^2 per forgetting time
      * (VQF's choice), up to the prior */
     orient_real sm2 = s->bias_sigma_motion * s->bias_sigma_motion, p0 = s->bias_sigma_init * s->bias_sigma_init;
-    orient_real tf = s->tau_bias_motion;
+    orient_real tf = AHRS_TAU_BIAS_MOTION;
     orient_real *P = bs->p; /* packed: 00 01 02 11 12 22 */
     orient_real v = sm2 * T / tf;
     P[0] += P[0] < p0 ? v : ORIENT_R(0.0);
@@ -219,7 +219,7 @@ void ahrs_bias_motion_update(orient_ahrs *e)
         return; /* the rest estimator is better while still */
     }
     const orient_real *L = bs->lp;
-    orient_real lim = s->bias_clip;
+    orient_real lim = AHRS_BIAS_CLIP;
     orient_real ex = -cx / T + L[6] - (L[0] * b.x + L[1] * b.y + L[2] * b.z);
     orient_real ey = -cy / T + L[7] - (L[3] * b.x + L[4] * b.y + L[5] * b.z);
     if (nr == 28) { /* remove what the current M explains: - LP(R M w) + LP(R (x) w) M */
@@ -235,7 +235,7 @@ void ahrs_bias_motion_update(orient_ahrs *e)
     ey = ahrs_clamp(ey, lim);
     /* measurement noise raised while the disagreement is large and erratic (translation: the corrections follow
      * the low-passed linear acceleration, not the gyro). Its base value makes the settled variance sigma_motion^2
-     * and the settled gain T / tau_bias_motion (VQF's construction, Laidig & Seel 2023 section 3.3). */
+     * and the settled gain T / AHRS_TAU_BIAS_MOTION (VQF's construction, Laidig & Seel 2023 section 3.3). */
     orient_real e2 = (ex * ex + ey * ey) / 2;
     bs->var += ahrs_gain(T, AHRS_TAU_BIAS_VAR) * (e2 - bs->var);
     orient_real n0 = AHRS_BIAS_MOTION_NOISE * AHRS_BIAS_MOTION_NOISE;
@@ -276,7 +276,7 @@ void ahrs_bias_motion_update(orient_ahrs *e)
     P[0] = P[0] > ORIENT_R(0.0) ? P[0] : ORIENT_R(0.0);
     P[3] = P[3] > ORIENT_R(0.0) ? P[3] : ORIENT_R(0.0);
     P[5] = P[5] > ORIENT_R(0.0) ? P[5] : ORIENT_R(0.0);
-    if (s->bias_vertical_factor > ORIENT_R(0.0)) {
+    {
         /* the world-vertical component of the bias is seen only through tilts of the body, where non-gravity
          * accelerations leak in most: a pseudo-measurement "unchanged" with variance w / factor keeps its gain
          * down (VQF's vertical forgetting, in covariance form): P -= P h2 h2^T P / (h2^T P h2 + w / factor),
@@ -285,7 +285,7 @@ void ahrs_bias_motion_update(orient_ahrs *e)
         const orient_real ph2[3] = {P[0] * h2[0] + P[1] * h2[1] + P[2] * h2[2],
                                     P[1] * h2[0] + P[3] * h2[1] + P[4] * h2[2],
                                     P[2] * h2[0] + P[4] * h2[1] + P[5] * h2[2]};
-        orient_real s2 = h2[0] * ph2[0] + h2[1] * ph2[1] + h2[2] * ph2[2] + w / s->bias_vertical_factor;
+        orient_real s2 = h2[0] * ph2[0] + h2[1] * ph2[1] + h2[2] * ph2[2] + w / AHRS_BIAS_VERTICAL_FACTOR;
         if (s2 > ORIENT_R(0.0)) {
             orient_real is2 = ORIENT_R(1.0) / s2;
             P[0] -= ph2[0] * ph2[0] * is2;

@@ -126,7 +126,7 @@ void ahrs_heading_update(orient_ahrs *e, orient_vec3 mag, orient_real dt_gyr)
          * teach a nearby magnet as hard iron: paused; one so for mag_new_t is either a new field or a hard iron
          * the estimate lacks: learned again. (Before any estimate, a failing norm or dip is what an unlearned
          * hard iron looks like.) */
-        if (hd->dist_t <= ORIENT_R(0.0) || hd->dist_t >= s->mag_new_t) {
+        if (hd->dist_t <= ORIENT_R(0.0) || hd->dist_t >= AHRS_MAG_NEW_T) {
             ahrs_hardiron_update(e, mag);
         }
         /* undo the estimated delay (m(t) = m_meas - delay w x m) where it is plausible, then the hard iron */
@@ -158,14 +158,14 @@ void ahrs_heading_update(orient_ahrs *e, orient_vec3 mag, orient_real dt_gyr)
     hd->var += dt * (dt * hd->pvv - 2 * hd->pdv) + ss * ss * orient_fabs(wz) * dt;
     hd->pdv -= dt * hd->pvv;
     if (hd->pvv < pvv0) {
-        hd->pvv += s->bias_sigma_motion * s->bias_sigma_motion / s->tau_bias_motion * dt;
+        hd->pvv += s->bias_sigma_motion * s->bias_sigma_motion / AHRS_TAU_BIAS_MOTION * dt;
     }
 
     /* --- field tests: norm and dip against the reference, with the clean field's learned scatter --- */
     orient_real dn = hd->have_ref ? (norm - hd->ref_norm) / hd->ref_norm : ORIENT_R(0.0);
     orient_real dd = hd->have_ref ? dip - hd->ref_dip : ORIENT_R(0.0);
     bool field_ok = dn * dn < GATE2 * (hd->sn2 + hd->ref_var) && dd * dd < GATE2 * (hd->sd2 + hd->ref_var);
-    orient_real kref = ahrs_gain(dt, s->tau_mag_ref);
+    orient_real kref = ahrs_gain(dt, AHRS_TAU_MAG_REF);
     orient_real vm = FIELD_SIGMA * FIELD_SIGMA + s->mag_noise * s->mag_noise;
     if (!hd->have_ref) {
         hd->ref_norm = norm;
@@ -197,7 +197,7 @@ void ahrs_heading_update(orient_ahrs *e, orient_vec3 mag, orient_real dt_gyr)
         }
         hd->cand_norm += kref * (norm - hd->cand_norm);
         hd->cand_dip += kref * (dip - hd->cand_dip);
-        if (hd->cand_t >= s->mag_new_t) {
+        if (hd->cand_t >= AHRS_MAG_NEW_T) {
             hd->ref_norm = hd->cand_norm;
             hd->ref_dip = hd->cand_dip;
             hd->ref_var = vm;
@@ -269,7 +269,7 @@ void ahrs_heading_update(orient_ahrs *e, orient_vec3 mag, orient_real dt_gyr)
         if (orient_fabs(hd->jump) > ORIENT_R(0.0)) {
             hd->jump_t += dt;
             orient_real eh = err - hd->jump;
-            if (eh * eh > err * err || eh * eh > GATE2 * (hd->var + r1) || hd->jump_t >= s->mag_new_t) {
+            if (eh * eh > err * err || eh * eh > GATE2 * (hd->var + r1) || hd->jump_t >= AHRS_MAG_NEW_T) {
                 /* the field without the step explains the innovation better (it stepped back, in one step or
                  * more), the step no longer explains it, or it is old: let the gate below judge it */
                 hd->jump = hd->jump_t = 0;
@@ -289,7 +289,7 @@ void ahrs_heading_update(orient_ahrs *e, orient_vec3 mag, orient_real dt_gyr)
             use = false;
             r1 = s1 * z - hd->var; /* beyond the gate the innovation is held at the gate (Huber) */
             hd->incons_t += field_ok ? dt : ORIENT_R(0.0);
-            if (hd->incons_t >= s->mag_new_t) {
+            if (hd->incons_t >= AHRS_MAG_NEW_T) {
                 /* inconsistent for long while the field itself passes: a new homogeneous field with another
                  * heading; widen the heading variance so that it is taken */
                 hd->var += err * err;
@@ -318,7 +318,7 @@ void ahrs_heading_update(orient_ahrs *e, orient_vec3 mag, orient_real dt_gyr)
     turn_heading(hd, kd * err);
     if (!first) {
         /* the vertical bias correction, applied along the world vertical in the body */
-        orient_real kv = hd->pdv * is * err, lim = s->bias_clip;
+        orient_real kv = hd->pdv * is * err, lim = AHRS_BIAS_CLIP;
         e->bias.b.x = ahrs_clamp(e->bias.b.x + kv * rz[0], lim);
         e->bias.b.y = ahrs_clamp(e->bias.b.y + kv * rz[1], lim);
         e->bias.b.z = ahrs_clamp(e->bias.b.z + kv * rz[2], lim);

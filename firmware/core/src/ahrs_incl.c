@@ -44,7 +44,7 @@ static void correct(orient_ahrs *e, orient_real dt, bool warm)
     in->a = ahrs_quat_renorm(orient_quat_make(c.w * a.w - c.x * a.x - c.y * a.y, c.w * a.x + c.x * a.w + c.y * a.z,
                                               c.w * a.y - c.x * a.z + c.y * a.w, c.w * a.z + c.x * a.y - c.y * a.x));
 
-    if (e->s.tau_bias_motion > ORIENT_R(0.0) && warm) {
+    if (warm) {
         ahrs_bias_motion_add(e, c, dt);
     }
 }
@@ -55,7 +55,7 @@ void ahrs_incl_update(orient_ahrs *e, orient_vec3 acc, orient_real dt)
     orient_ahrs_incl_state *in = &e->incl;
     /* acc passed the plausibility limit (|components| <= 1000 m/s^2), so its square cannot overflow */
     orient_real n = orient_sqrt(orient_vec3_dot(acc, acc));
-    if (!(n > ORIENT_R(0.0)) || (in->n > 0 && orient_fabs(n - s->gravity) > AHRS_ACC_REJECT)) {
+    if (!(n > ORIENT_R(0.0)) || (in->n > 0 && orient_fabs(n - AHRS_GRAVITY) > AHRS_ACC_REJECT)) {
         e->flags |= ORIENT_AHRS_ACC_REJECTED;
         return;
     }
@@ -64,9 +64,10 @@ void ahrs_incl_update(orient_ahrs *e, orient_vec3 acc, orient_real dt)
     /* At rest a body-fixed accelerometer offset tilts the average by itself, while in motion frame I turns it
      * around and the average cancels it; the gyro at rest (bias from the rest estimator) hardly drifts. So at rest
      * the tilt found in motion is kept longer (velocity is zero at rest, so switching the time constant there does
-     * not spoil the cancellation of translation). BROAD 6D mean, with tau_bias_motion 4: 0.522 -> 0.520 deg (also
-     * with the output shifted over the dataset's lag: 0.389 -> 0.384); a shorter time constant at rest is worse. */
-    orient_real tau = e->rest.rest && s->tau_acc_rest > s->tau_acc ? s->tau_acc_rest : s->tau_acc;
+     * not spoil the cancellation of translation; AHRS_TAU_ACC_REST). BROAD 6D mean, with the in-motion bias
+     * forgetting time 4 s: 0.522 -> 0.520 deg (also with the output shifted over the dataset's lag: 0.389 -> 0.384);
+     * a shorter time constant at rest is worse. */
+    orient_real tau = e->rest.rest && AHRS_TAU_ACC_REST > s->tau_acc ? AHRS_TAU_ACC_REST : s->tau_acc;
     orient_real k = ahrs_gain(dt, tau);
     in->n += ORIENT_R(1.0);
     bool warm = k >= ORIENT_R(1.0) / in->n;

@@ -46,6 +46,35 @@
 #define AHRS_HI_MAX ORIENT_R(100.0) /* uT; larger hard-iron estimates are not applied */
 #define AHRS_HI_MIN ORIENT_R(3.0) /* uT; smaller ones are not applied (below what the model resolves) */
 #define AHRS_HI_RESTART ORIENT_R(15.0) /* uT; a change of the applied estimate beyond this restarts the heading */
+/* Settings until the second round of issue 10 (47 -> 28 -> 16), fixed with their old defaults: time constants and
+ * thresholds of the model, not figures of a sensor (the figures and behaviour switches stay in orient_ahrs_settings) */
+#define AHRS_MAX_GAP ORIENT_R(0.1) /* s; a step longer than this and than AHRS_GAP_STEPS nominal steps is a gap */
+#define AHRS_GRAVITY ORIENT_R(9.81) /* m/s^2; only for AHRS_ACC_REJECT (effectively off) */
+/* s; the inclination low-pass's time constant at rest (tau_acc where that is longer): a tilt found in motion is
+ * kept longer at rest, where a body-fixed accelerometer offset would tilt the average by itself */
+#define AHRS_TAU_ACC_REST ORIENT_R(10.0)
+/* rad/s (11.5 deg/s); bias estimates and their per-update disagreements are clipped to this (a vertical bias of
+ * +-10 deg/s can be learned) */
+#define AHRS_BIAS_CLIP ORIENT_R(0.2)
+/* s; forgetting time of the in-motion bias filter: its settled time constant in a well-excited direction (faster
+ * while the bias is uncertain: about tau * (bias_sigma_motion / bias_sigma_init)^2); with bias_sigma_motion it sets
+ * the bias random walk (variance bias_sigma_motion^2 per AHRS_TAU_BIAS_MOTION) */
+#define AHRS_TAU_BIAS_MOTION ORIENT_R(4.0)
+/* the in-motion bias update runs every this many inclination corrections (at most one per AHRS_INCL_PERIOD); 4
+ * costs 4 % more per update for the same scores */
+#define AHRS_BIAS_DECIM 5
+/* weight of the pseudo-measurement that holds the world-vertical bias component (relative to the horizontal ones) */
+#define AHRS_BIAS_VERTICAL_FACTOR ORIENT_R(0.1)
+#define AHRS_REST_TH_GYR ORIENT_R(0.08) /* rad/s; gyro deviation from its low-pass below this counts as still */
+#define AHRS_REST_TH_ACC ORIENT_R(0.8) /* m/s^2; the same for the accelerometer */
+/* rad (0.6 deg); the filtered accelerometer turning more than this since the stillness began ends it (a slowly
+ * starting rotation; the long run, test_longrun, needs 0.005 .. 0.01) */
+#define AHRS_REST_TH_TILT ORIENT_R(0.01)
+/* s; a new homogeneous field (stable while turning, failing the tests against the reference) seen this long becomes
+ * the reference; a heading innovation inconsistent this long while the field passes widens the heading variance; a
+ * field held out this long with a hard iron applied is a new field or a hard iron */
+#define AHRS_MAG_NEW_T ORIENT_R(20.0)
+#define AHRS_TAU_MAG_REF ORIENT_R(20.0) /* s; adaptation time constant of the reference norm/dip */
 
 /* first-order low-pass gain for a step dt and time constant tau (1 for tau 0): valid for any dt */
 static inline orient_real ahrs_gain(orient_real dt, orient_real tau)
@@ -156,14 +185,14 @@ void ahrs_bias_rest_update(orient_ahrs *e, orient_vec3 gyr_lp, orient_real dt);
 /* the in-motion loop's update on the corrections summed since the last one (called by ahrs_bias_motion_add) */
 void ahrs_bias_motion_update(orient_ahrs *e);
 /* c: the inclination correction just applied (rotation from the old to the new frame, quaternion), over dt; the
- * loop runs every bias_decim corrections (inline: the sum is all most calls do) */
+ * loop runs every AHRS_BIAS_DECIM corrections (inline: the sum is all most calls do) */
 static inline void ahrs_bias_motion_add(orient_ahrs *e, orient_quat c, orient_real dt)
 {
     orient_ahrs_bias_state *bs = &e->bias;
     bs->c[0] += 2 * c.x;
     bs->c[1] += 2 * c.y;
     bs->dt += dt;
-    if (++bs->count >= e->s.bias_decim) {
+    if (++bs->count >= AHRS_BIAS_DECIM) {
         ahrs_bias_motion_update(e);
     }
 }

@@ -22,7 +22,6 @@ void ahrs_rest_init(orient_ahrs *e)
 
 void ahrs_rest_update(orient_ahrs *e, orient_vec3 gyr, const orient_vec3 *acc, orient_real dt)
 {
-    const orient_ahrs_settings *s = &e->s;
     orient_ahrs_rest_state *r = &e->rest;
     orient_real k = ahrs_gain(dt, AHRS_REST_TAU);
     bool still;
@@ -34,24 +33,25 @@ void ahrs_rest_update(orient_ahrs *e, orient_vec3 gyr, const orient_vec3 *acc, o
     }
     r->gyr_lp = orient_vec3_add(r->gyr_lp, orient_vec3_scale(orient_vec3_sub(gyr, r->gyr_lp), k));
     orient_vec3 dg = orient_vec3_sub(gyr, r->gyr_lp);
-    /* and the low-passed rate must be below REST_MAX_RATE (a slow steady turn is not rest; not bias_clip, which
+    /* and the low-passed rate must be below REST_MAX_RATE (a slow steady turn is not rest; not AHRS_BIAS_CLIP, which
      * may be larger so that a large bias can be learned in motion) */
-    still = orient_vec3_dot(dg, dg) < s->rest_th_gyr * s->rest_th_gyr && orient_fabs(r->gyr_lp.x) <= REST_MAX_RATE &&
-            orient_fabs(r->gyr_lp.y) <= REST_MAX_RATE && orient_fabs(r->gyr_lp.z) <= REST_MAX_RATE;
+    still = orient_vec3_dot(dg, dg) < AHRS_REST_TH_GYR * AHRS_REST_TH_GYR &&
+            orient_fabs(r->gyr_lp.x) <= REST_MAX_RATE && orient_fabs(r->gyr_lp.y) <= REST_MAX_RATE &&
+            orient_fabs(r->gyr_lp.z) <= REST_MAX_RATE;
     if (acc) {
         r->acc_lp = orient_vec3_add(r->acc_lp, orient_vec3_scale(orient_vec3_sub(*acc, r->acc_lp), k));
         orient_vec3 da = orient_vec3_sub(*acc, r->acc_lp);
-        still = still && orient_vec3_dot(da, da) < s->rest_th_acc * s->rest_th_acc;
+        still = still && orient_vec3_dot(da, da) < AHRS_REST_TH_ACC * AHRS_REST_TH_ACC;
         /* and gravity must stay where it was when the stillness began: a rotation that starts slowly keeps the
          * gyro and accelerometer deviations small, but it tilts the accelerometer */
-        if (still && s->rest_th_tilt > ORIENT_R(0.0)) {
+        if (still) {
             if (r->t <= ORIENT_R(0.0)) {
                 r->acc_ref = r->acc_lp;
             } else {
                 orient_real c = orient_vec3_dot(r->acc_lp, r->acc_ref);
                 orient_real n2 = orient_vec3_dot(r->acc_lp, r->acc_lp) * orient_vec3_dot(r->acc_ref, r->acc_ref);
                 /* cos^2 of the angle >= 1 - th^2 (about cos^2 th: 1 - th^2 + th^4 / 3, so a hair stricter) */
-                still = c > ORIENT_R(0.0) && c * c >= (ORIENT_R(1.0) - s->rest_th_tilt * s->rest_th_tilt) * n2;
+                still = c > ORIENT_R(0.0) && c * c >= (ORIENT_R(1.0) - AHRS_REST_TH_TILT * AHRS_REST_TH_TILT) * n2;
             }
         }
     }

@@ -33,7 +33,7 @@ enum {
     ORIENT_AHRS_ACC_REJECTED = 1u << 2, /* accelerometer rejected (non-gravity acceleration) */
     ORIENT_AHRS_MAG_REJECTED = 1u << 3, /* magnetometer rejected (magnetic disturbance) */
     ORIENT_AHRS_MAG_USED = 1u << 4,     /* heading is magnetometer-referenced */
-    ORIENT_AHRS_GAP = 1u << 5,          /* this sample followed a gap (several nominal steps, at least max_gap);
+    ORIENT_AHRS_GAP = 1u << 5,          /* this sample followed a gap (several nominal steps, at least 0.1 s);
                                          * not integrated, the uncertainty widened */
     ORIENT_AHRS_BAD_INPUT = 1u << 6     /* a value was non-finite or implausible, or the time not increasing.
                                          * Time or gyro bad: the sample is ignored (state untouched); accelerometer

@@ -35,47 +35,27 @@ typedef enum {
 } orient_integrator;
 
 typedef struct {
+    /* behaviour switches */
     orient_integrator integrator;
-    double max_gap;            /* s; a step longer than this and than 5 nominal steps (tracked from the time
-                                * stamps) is flagged ORIENT_AHRS_GAP and not integrated */
-    orient_real gyr_max;       /* rad/s; a gyro component beyond this is a fault: the sample is flagged
-                                * ORIENT_AHRS_BAD_INPUT and ignored (as if dropped) */
-    orient_real tau_acc;       /* s; low-pass time constant of the accelerometer in the inertial frame */
-    orient_real tau_acc_rest;  /* s; the same while at rest (used when longer than tau_acc) */
-    orient_real gravity;       /* m/s^2 */
-    /* bias estimation */
-    orient_real bias_clip;     /* rad/s; bias estimate and its per-update disagreement are clipped to this */
-    /* in-motion bias: a Kalman filter on the inclination corrections (3 states, covariance bias_p) */
-    orient_real bias_sigma_init;   /* rad/s; prior std of each bias component, also the ceiling its std grows to */
-    orient_real bias_sigma_motion; /* rad/s; std the in-motion estimate settles at in a well-excited direction */
-    orient_real tau_bias_motion; /* s; forgetting time: the settled filter's time constant in such a direction
-                                  * (faster while the bias is uncertain: about tau * (sigma_motion/sigma_init)^2) */
-    int bias_decim;            /* the in-motion bias update runs every bias_decim inclination corrections (one
-                                * per accelerometer sample, at most one per 6 ms) */
-    orient_real bias_vertical_factor; /* weight of a pseudo-measurement that holds the world-vertical bias component
-                                       * (relative to the horizontal ones); 0 = off */
-    /* in-motion gyro scale-factor and cross-axis estimation, in the in-motion bias loop; tau_scale 0 = off */
-    orient_real tau_scale;     /* s; time constant of that loop (normalized: at rates well above scale_min_rate) */
-    orient_real scale_clip;    /* the diagonal (scale-factor) elements of the correction matrix are clipped to +-this */
-    orient_real cross_clip;    /* the off-diagonal (cross-axis) elements to +-this; 0 = scale factors only */
-    /* rest detection */
-    orient_real rest_th_gyr;   /* rad/s; deviation of the gyro from its low-pass below this counts as still */
-    orient_real rest_th_acc;   /* m/s^2; same for the accelerometer */
-    orient_real rest_th_tilt;  /* rad; the filtered accelerometer turning more than this since the stillness began
-                                * ends it (a slowly starting rotation); 0 = off */
-    /* magnetic disturbance rejection */
-    orient_real mag_new_t;     /* s; a new homogeneous field (stable while turning, failing the tests against the
-                                * reference) seen this long becomes the reference; a heading innovation that stays
-                                * inconsistent this long while the field passes widens the heading variance */
-    orient_real tau_mag_ref;   /* s; adaptation time constant of the reference norm/dip */
-    /* online hard-iron estimation (a magnetized part that turns with the sensor); tau_hi 0 = off */
-    orient_real tau_hi;        /* s; memory of the estimate (forgetting time constant) */
+    orient_real tau_acc;       /* s; low-pass time constant of the accelerometer in the inertial frame (in motion) */
+    orient_real tau_scale;     /* s; time constant of the in-motion gyro scale-factor/cross-axis loop (normalized: at
+                                * rates well above 2.6 rad/s, AHRS_SCALE_MIN_RATE); 0 = off */
+    orient_real tau_hi;        /* s; memory (forgetting time) of the online hard-iron estimate (a magnetized part
+                                * that turns with the sensor); 0 = off */
     bool mag_delay_comp;       /* compensate the magnetometer's delay against the gyro (estimated with the hard iron) */
     /* s; delay of the gyro samples relative to the motion (e.g. the group delay of the sensor's digital
      * low-pass filter): the output is predicted that far ahead with the latest rate. 0 = none. */
     orient_real latency;
-    /* noise figures for the uncertainty output (may come from a datasheet) */
-    orient_real gyr_noise;     /* rad/s/sqrt(Hz) */
+    /* sensor figures (datasheet-class values; defaults for MEMS consumer parts) */
+    orient_real gyr_max;       /* rad/s; a gyro component beyond this is a fault: the sample is flagged
+                                * ORIENT_AHRS_BAD_INPUT and ignored (as if dropped) */
+    orient_real gyr_noise;     /* rad/s/sqrt(Hz), gyro noise density */
+    /* gyro bias: in motion a Kalman filter on the inclination corrections (3 states, covariance bias_p) */
+    orient_real bias_sigma_init;   /* rad/s; prior std of each bias component, also the ceiling its std grows to */
+    orient_real bias_sigma_motion; /* rad/s; std the in-motion estimate settles at in a well-excited direction (bias
+                                    * instability: the variance grows by its square per AHRS_TAU_BIAS_MOTION, 4 s) */
+    orient_real scale_clip;    /* the diagonal (scale-factor) elements of the correction matrix are clipped to +-this */
+    orient_real cross_clip;    /* the off-diagonal (cross-axis) elements to +-this; 0 = scale factors only */
     orient_real acc_dir_noise; /* rad, std of the filtered gravity direction */
     orient_real mag_noise;     /* relative (std / field norm) noise of one magnetometer sample */
     orient_real mag_floor;     /* rad; std of a clean field's heading error that is not white noise (residual soft
@@ -84,7 +64,7 @@ typedef struct {
 } orient_ahrs_settings;
 
 #ifndef ORIENT_AHRS_REST_SNAPS
-#define ORIENT_AHRS_REST_SNAPS 4 /* 4 x rest_min_t (0.5 s) = 2 s of rest are undone when rest ends */
+#define ORIENT_AHRS_REST_SNAPS 4 /* 4 x AHRS_REST_MIN_T (0.5 s) = 2 s of rest are undone when rest ends */
 #endif
 
 /* Each part of the estimator (one source file each, firmware/core/src/ahrs_*.c) keeps its own state struct; the
