@@ -161,6 +161,40 @@ static void test_std_covers_error(void)
     soft_iron_ = 0;
 }
 
+/* a magnet fixed to the sensor (+25 uT along body z, -10 along x) put on at 30 s while the sensor rests with the
+ * heading learned; it turns from 35 s on: the field fails the norm/dip tests and the heading holds on the gyro
+ * while the hard iron is learned (quickly: the rest taught the estimate nothing). The first estimates applied are
+ * still partial; they must not re-take the heading (widen its variance or restart it) from a field they correct
+ * only partly: the heading was not learned through the old correction while the field was rejected. */
+static void test_magnet_attached_at_rest(void)
+{
+    const orient_vec3 hard = v3(-10, 0, 25);
+    static orient_ahrs e;
+    orient_ahrs_init(&e, NULL, ORIENT_MODE_9D);
+    orient_quat q = orient_quat_from_axis_angle(v3(0.3, -0.2, 1), (orient_real)1.0);
+    double worst = 0;
+    const double dt = 0.01;
+    sim_rng_ = 4242u;
+    for (int i = 0; i < 12000; i++) { /* 120 s */
+        double t = i * dt, tm = t - 35;
+        orient_vec3 w = tm > 0 ? v3(0.8 * sin(0.37 * tm), 0.6 * sin(0.23 * tm + 1), 1.0 * sin(0.11 * tm + 0.5))
+                               : v3(0, 0, 0);
+        if (i > 0) q = orient_quat_integrate(q, w, (orient_real)dt);
+        orient_vec3 acc = orient_vec3_add(to_body(q, G_WORLD), sim_noise3(0.03));
+        orient_vec3 mag = orient_vec3_add(to_body(q, M_WORLD), sim_noise3(0.3));
+        if (t >= 30) mag = orient_vec3_add(mag, hard);
+        orient_ahrs_update(&e, t, orient_vec3_add(w, sim_noise3(0.002)), &acc, &mag);
+        if (t >= 30) {
+            double err = heading_err_deg(orient_ahrs_quat(&e), q);
+            if (err > worst) worst = err;
+        }
+    }
+    orient_vec3 d = orient_vec3_sub(e.hi.b, hard);
+    CHECK_MSG(orient_vec3_norm(d) < ORIENT_R(1.0), "hard iron estimate (%g, %g, %g), true (-10, 0, 25)",
+              (double)e.hi.b.x, (double)e.hi.b.y, (double)e.hi.b.z);
+    CHECK_MSG(worst < 1.5, "heading after a magnet was put on: up to %g deg", worst);
+}
+
 int main(void)
 {
     test_moving_start();
@@ -168,5 +202,6 @@ int main(void)
     test_disturbance_rejected();
     test_new_field_accepted();
     test_std_covers_error();
+    test_magnet_attached_at_rest();
     return check_report("test_ahrs_heading");
 }

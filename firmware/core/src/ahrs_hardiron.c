@@ -133,9 +133,10 @@ void ahrs_hardiron_update(orient_ahrs *e, orient_vec3 mag)
         if (orient_vec3_norm(orient_vec3_sub(applied, hi->b)) > AHRS_HI_MIN) {
             /* the corrected field's norm and dip change: learn the reference again (from the next stable field) */
             ahrs_heading_forget_ref(e, orient_vec3_norm(orient_vec3_sub(applied, hi->b)));
-            /* and the heading, which was referenced to the uncorrected field: average it afresh (fast start)
-             * when the change is large enough to have turned it by degrees */
-            if (orient_vec3_norm(orient_vec3_sub(applied, hi->b)) > AHRS_HI_RESTART) {
+            /* and the heading, where it was referenced to the uncorrected field (the field not rejected: see
+             * ahrs_heading_forget_ref): average it afresh (fast start) when the change is large enough to have
+             * turned it by degrees */
+            if (orient_vec3_norm(orient_vec3_sub(applied, hi->b)) > AHRS_HI_RESTART && !e->head.dist) {
                 ahrs_heading_restart(e);
             }
         }

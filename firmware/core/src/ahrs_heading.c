@@ -64,11 +64,17 @@ void ahrs_heading_forget_ref(orient_ahrs *e, orient_real change)
 {
     orient_ahrs_heading_state *hd = &e->head;
     if (hd->have_ref && hd->ref_norm > ORIENT_R(0.0)) {
-        /* a change c of the field turns the heading by up to c / (norm cos(dip)); sin^2(dip) of the reference */
+        /* a change c of the field turns the heading by up to c / (norm cos(dip)); sin^2(dip) of the reference.
+         * That is the heading's error only where it was learned through the old correction: not while the field
+         * is rejected (the heading holds on the gyro since, e.g. a magnet put on, whose hard iron is being
+         * learned; widening it then would let the first, partial estimates re-take it from a field they
+         * correct only partly: BROAD 35, a magnet at 4 cm, 1.96 -> 1.71 deg) */
         orient_real c2 = ORIENT_R(1.0) - hd->ref_dip * hd->ref_dip;
         c2 = c2 > ORIENT_R(0.01) ? c2 : ORIENT_R(0.01);
         orient_real rc2 = change * change / (hd->ref_norm * hd->ref_norm);
-        hd->var += rc2 / c2;
+        if (!hd->dist) {
+            hd->var += rc2 / c2;
+        }
         /* the earth's field is the same: the reference, learned through the old correction, is off by at most
          * the change (relative, in norm and in sin(dip)); it stays, with that bound as its gate (3 sigma) added
          * to its variance (taking the next sample instead would take a disturbed one if the field is disturbed
