@@ -161,6 +161,14 @@ static void test_std_covers_error(void)
     soft_iron_ = 0;
 }
 
+/* heading error (deg) as the benchmarks score it: of e = est (x) truth^-1 in the world frame, 2 atan(|e_z / e_w|)
+ * (defined at any attitude, unlike the heading of one body axis) */
+static double world_heading_err_deg(orient_quat est, orient_quat truth)
+{
+    orient_quat d = orient_quat_mul(est, orient_quat_conj(truth));
+    return 2 * atan(fabs((double)d.z / (double)d.w)) / DEG;
+}
+
 /* a magnet fixed to the sensor (+25 uT along body z, -10 along x) put on at 30 s while the sensor rests with the
  * heading learned; it turns from 35 s on: the field fails the norm/dip tests and the heading holds on the gyro
  * while the hard iron is learned (quickly: the rest taught the estimate nothing). The first estimates applied are
@@ -185,7 +193,7 @@ static void test_magnet_attached_at_rest(void)
         if (t >= 30) mag = orient_vec3_add(mag, hard);
         orient_ahrs_update(&e, t, orient_vec3_add(w, sim_noise3(0.002)), &acc, &mag);
         if (t >= 30) {
-            double err = heading_err_deg(orient_ahrs_quat(&e), q);
+            double err = world_heading_err_deg(orient_ahrs_quat(&e), q);
             if (err > worst) worst = err;
         }
     }
@@ -193,6 +201,75 @@ static void test_magnet_attached_at_rest(void)
     CHECK_MSG(orient_vec3_norm(d) < ORIENT_R(1.0), "hard iron estimate (%g, %g, %g), true (-10, 0, 25)",
               (double)e.hi.b.x, (double)e.hi.b.y, (double)e.hi.b.z);
     CHECK_MSG(worst < 1.5, "heading after a magnet was put on: up to %g deg", worst);
+}
+
+/* a magnet fixed to the sensor (as in test_magnet_attached_at_rest) taken off at 80 s while it turns: the field as
+ * corrected fails while the raw one fits the reference, and the estimate is dropped (with a 200 s memory, learning
+ * the new hard iron of zero would take minutes, while the heading follows the wrongly corrected field) */
+static void test_magnet_taken_off(void)
+{
+    const orient_vec3 hard = v3(-10, 0, 25);
+    static orient_ahrs e;
+    orient_ahrs_init(&e, NULL, ORIENT_MODE_9D);
+    orient_quat q = orient_quat_from_axis_angle(v3(0.3, -0.2, 1), (orient_real)1.0);
+    double worst = 0;
+    const double dt = 0.01;
+    sim_rng_ = 4242u;
+    for (int i = 0; i < 14000; i++) { /* 140 s */
+        double t = i * dt;
+        orient_vec3 w = v3(0.8 * sin(0.37 * t), 0.6 * sin(0.23 * t + 1), 1.0 * sin(0.11 * t + 0.5));
+        if (i > 0) q = orient_quat_integrate(q, w, (orient_real)dt);
+        orient_vec3 acc = orient_vec3_add(to_body(q, G_WORLD), sim_noise3(0.03));
+        orient_vec3 mag = orient_vec3_add(to_body(q, M_WORLD), sim_noise3(0.3));
+        if (t < 80) mag = orient_vec3_add(mag, hard);
+        orient_ahrs_update(&e, t, orient_vec3_add(w, sim_noise3(0.002)), &acc, &mag);
+        if (t >= 85) {
+            double err = world_heading_err_deg(orient_ahrs_quat(&e), q);
+            if (err > worst) worst = err;
+        }
+                if (i == 7999) {
+            orient_vec3 d = orient_vec3_sub(e.hi.b, hard);
+            CHECK_MSG(orient_vec3_norm(d) < ORIENT_R(1.0), "hard iron estimate before it is taken off (%g, %g, %g)",
+                      (double)e.hi.b.x, (double)e.hi.b.y, (double)e.hi.b.z);
+        }
+    }
+    CHECK_MSG(orient_vec3_norm(e.hi.b) < ORIENT_R(1.0), "hard iron estimate 60 s after it was taken off (%g, %g, %g)",
+              (double)e.hi.b.x, (double)e.hi.b.y, (double)e.hi.b.z);
+    CHECK_MSG(worst < 2.0, "heading after the magnet was taken off: up to %g deg", worst);
+}
+
+/* the field's north turns by 36 deg at 1.2 deg/s (from 20 s to 50 s; walking into a building whose steel turns
+ * it), then stays: the heading follows it, lagging. A lag is a heading error (the innovations' mean), not noise
+ * of the field: the covariance matching of the field's floor (e2) takes the innovations about their mean, or it
+ * would count the lag as measurement noise and then follow the new north all the more slowly (5.96 deg RMS after
+ * 50 s, e2 (4.5 deg)^2, where 2.3 deg) */
+static void test_turning_north_followed(void)
+{
+    static orient_ahrs e;
+    const double rate = 1.2 * DEG;
+    orient_ahrs_init(&e, NULL, ORIENT_MODE_9D);
+    orient_quat q = orient_quat_from_axis_angle(v3(0.3, -0.2, 1), (orient_real)1.0);
+    sim_rng_ = 99u;
+    double se = 0;
+    long n = 0;
+    for (int i = 0; i < 9000; i++) { /* 90 s */
+        double t = i * 0.01;
+        orient_vec3 w = wander_rate(t, 0.7);
+        if (i > 0) q = orient_quat_integrate(q, w, (orient_real)0.01);
+        double ang = t < 20 ? 0 : (t < 50 ? (t - 20) * rate : 30 * rate);
+        orient_quat rz = orient_quat_from_axis_angle(v3(0, 0, 1), (orient_real)ang);
+        orient_vec3 acc = orient_vec3_add(to_body(q, G_WORLD), sim_noise3(0.03));
+        orient_vec3 mag = orient_vec3_add(to_body(q, orient_quat_rotate(rz, M_WORLD)), sim_noise3(0.3));
+        orient_ahrs_update(&e, t, orient_vec3_add(w, sim_noise3(0.002)), &acc, (i % 2) ? NULL : &mag);
+        if (t > 50) {
+            /* against the truth referenced to the turned north */
+            double d = world_heading_err_deg(orient_ahrs_quat(&e), orient_quat_mul(orient_quat_conj(rz), q));
+            se += d * d;
+            n++;
+        }
+    }
+    double rms = sqrt(se / (double)n);
+    CHECK_MSG(rms < 4.0, "heading RMS after the field's north turned: %g deg", rms);
 }
 
 int main(void)
@@ -203,5 +280,7 @@ int main(void)
     test_new_field_accepted();
     test_std_covers_error();
     test_magnet_attached_at_rest();
+    test_magnet_taken_off();
+    test_turning_north_followed();
     return check_report("test_ahrs_heading");
 }

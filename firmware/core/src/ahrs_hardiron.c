@@ -144,3 +144,18 @@ void ahrs_hardiron_update(orient_ahrs *e, orient_vec3 mag)
         hi->delay = z[0];
     }
 }
+
+/* the hard iron went away (ahrs_heading.c's test): no estimate applied, and the normal equations, which describe
+ * it, forgotten (the next pairs learn what is there now) */
+void ahrs_hardiron_drop(orient_ahrs *e)
+{
+    orient_ahrs_hardiron_state *hi = &e->hi;
+    hi->b = orient_vec3_make(0, 0, 0);
+    for (int i = 0; i < 10; i++) {
+        hi->A[i] = 0;
+    }
+    for (int i = 0; i < 4; i++) {
+        hi->y[i] = 0;
+    }
+    hi->have_ref = false;
+}

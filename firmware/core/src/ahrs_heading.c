@@ -32,6 +32,7 @@
                                      * field's own inhomogeneity over a room) */
 #define REF_VAR0 ORIENT_R(0.09)    /* relative^2; variance of a reference taken from a single sample */
 #define P_DD0 ORIENT_R(9.87)       /* rad^2: heading unknown (pi^2) */
+#define LLR_GATE ORIENT_R(5.91)    /* ln(370): a sequential test's false alarm rate 0.27 % (3 sigma) */
 
 void ahrs_heading_init(orient_ahrs *e)
 {
@@ -44,6 +45,8 @@ void ahrs_heading_init(orient_ahrs *e)
     hd->cand_t = 0;
     hd->incons_t = 0;
     hd->e2 = 0;
+    hd->em = 0;
+    hd->llr = 0;
     hd->vt = 0;
     hd->res = hd->jump = hd->jump_t = hd->ds2 = hd->dist_t = 0;
     hd->sn2 = hd->sd2 = FIELD_SIGMA * FIELD_SIGMA;
@@ -126,6 +129,7 @@ void ahrs_heading_update(orient_ahrs *e, orient_vec3 mag, orient_real dt_gyr)
         dt = dt_gyr;
     }
     hd->since = 0;
+    orient_vec3 mraw = mag;
     if (s->tau_hi > ORIENT_R(0.0)) {
         /* a field whose heading the gyro does not back (the last innovation gated or held out), or whose norm
          * or dip fails while a hard-iron estimate is applied (which explains the sensor's own magnet), would
@@ -140,6 +144,7 @@ void ahrs_heading_update(orient_ahrs *e, orient_vec3 mag, orient_real dt_gyr)
         if (s->mag_delay_comp && dl > ORIENT_R(0.0) && dl < ORIENT_R(0.05)) {
             mag = orient_vec3_add(mag, orient_vec3_scale(orient_vec3_cross(e->sd.last_w, mag), dl));
         }
+        mraw = mag;
         mag = orient_vec3_sub(mag, e->hi.b);
     }
     orient_quat q6 = ahrs_qmul(&e->incl.a, &e->sd.g);
@@ -173,6 +178,7 @@ void ahrs_heading_update(orient_ahrs *e, orient_vec3 mag, orient_real dt_gyr)
     bool field_ok = dn * dn < GATE2 * (hd->sn2 + hd->ref_var) && dd * dd < GATE2 * (hd->sd2 + hd->ref_var);
     orient_real kref = ahrs_gain(dt, s->tau_mag_ref);
     orient_real vm = FIELD_SIGMA * FIELD_SIGMA + s->mag_noise * s->mag_noise;
+    bool first_ref = !hd->have_ref;
     if (!hd->have_ref) {
         hd->ref_norm = norm;
         hd->ref_dip = dip;
@@ -193,6 +199,41 @@ void ahrs_heading_update(orient_ahrs *e, orient_vec3 mag, orient_real dt_gyr)
         hd->sd2 += kref * (dd * dd - hd->sd2);
         hd->sn2 = hd->sn2 > vm ? hd->sn2 : vm;
         hd->sd2 = hd->sd2 > vm ? hd->sd2 : vm;
+    }
+    /* a hard iron that went away (a magnet taken off): while an estimate is applied and the field as corrected
+     * fails the tests, a sequential test (CUSUM of the log-likelihood ratio, Gaussian deviations with the tests'
+     * variances) of "no hard iron" against "the estimate", from the samples where the field without the estimate
+     * passes (where both fail, a disturbance, it decides nothing), each squared deviation capped at the gate and
+     * counted as one independent measurement per mag_corr_t; a field that passes as corrected ends it. Beyond
+     * ln 370 (a false alarm rate of 0.27 %, 3 sigma) the estimate and its normal equations are dropped, to be
+     * learned afresh (BROAD 35, a magnet taken off at 99 s: 1.71 -> 0.89 deg; 32: 1.75 -> 1.53) */
+    bool have_hi = orient_fabs(e->hi.b.x) + orient_fabs(e->hi.b.y) + orient_fabs(e->hi.b.z) > ORIENT_R(0.0);
+    if (have_hi && hd->have_ref && !first_ref) {
+        orient_vec3 mr = orient_quat_rotate(q6, mraw);
+        orient_real nr = orient_sqrt(orient_vec3_dot(mr, mr));
+        if (nr > ORIENT_R(0.0)) {
+            orient_real vn = hd->sn2 + hd->ref_var, vdd = hd->sd2 + hd->ref_var;
+            orient_real dnr = (nr - hd->ref_norm) / hd->ref_norm, ddr = mr.z / nr - hd->ref_dip;
+            orient_real c_n = dn * dn / vn, c_d = dd * dd / vdd, r_n = dnr * dnr / vn, r_d = ddr * ddr / vdd;
+            c_n = c_n < GATE2 ? c_n : GATE2;
+            c_d = c_d < GATE2 ? c_d : GATE2;
+            r_n = r_n < GATE2 ? r_n : GATE2;
+            r_d = r_d < GATE2 ? r_d : GATE2;
+            orient_real w = dt < s->mag_corr_t ? dt / s->mag_corr_t : ORIENT_R(1.0);
+            if (field_ok) {
+                hd->llr = 0;
+            } else if (r_n < GATE2 && r_d < GATE2) {
+                hd->llr += ORIENT_R(0.5) * w * (c_n + c_d - r_n - r_d);
+            }
+            hd->llr = hd->llr > ORIENT_R(0.0) ? hd->llr : ORIENT_R(0.0);
+            if (hd->llr > LLR_GATE) {
+                hd->llr = 0;
+                ahrs_hardiron_drop(e);
+                have_hi = false;
+            }
+        }
+    } else {
+        hd->llr = 0;
     }
     /* a new homogeneous field: stable (norm and dip within the clean-field scatter of a candidate) for mag_new_t
      * while turning (a local disturbance held still is not a new field) becomes the reference */
@@ -308,8 +349,13 @@ void ahrs_heading_update(orient_ahrs *e, orient_vec3 mag, orient_real dt_gyr)
     if (use && field_ok && !first) {
         /* the heading error the accepted innovations show: their squared size beyond the white part of the
          * measurement noise, averaged over the reference's time (added to the uncertainty output; rejected ones
-         * do not move the heading and are left out) */
-        hd->e2 += kref * (err * err - r1w - hd->e2);
+         * do not move the heading and are left out), about their mean over that time: a persistent mean is the
+         * heading's own error (a lag, a heading taken from tilt-corrupted fields), which the filter corrects,
+         * not noise of the field (counted as noise it would slow the correction: the simulated phones 5.66 ->
+         * 5.49 deg, Inria 9.03 -> 8.77) */
+        hd->em += kref * (err - hd->em);
+        orient_real ec = err - hd->em;
+        hd->e2 += kref * (ec * ec - r1w - hd->e2);
     }
     orient_real r = r1;
     if (!first && dt < s->mag_corr_t) {
@@ -317,7 +363,6 @@ void ahrs_heading_update(orient_ahrs *e, orient_vec3 mag, orient_real dt_gyr)
     }
     bool incons = !use || orient_fabs(hd->jump) > ORIENT_R(0.0);
     hd->dist = incons || !field_ok;
-    bool have_hi = orient_fabs(e->hi.b.x) + orient_fabs(e->hi.b.y) + orient_fabs(e->hi.b.z) > ORIENT_R(0.0);
     hd->dist_t = incons || (!field_ok && have_hi) ? hd->dist_t + dt : ORIENT_R(0.0);
     orient_real is = ORIENT_R(1.0) / (hd->var + r);
     orient_real kd = first ? ORIENT_R(1.0) : hd->var * is; /* the first sample sets the heading */

@@ -182,5 +182,6 @@ void ahrs_heading_restart(orient_ahrs *e);    /* heading unknown again: take it 
 /* hard iron: updates the estimate from this sample (raw field) */
 void ahrs_hardiron_init(orient_ahrs *e);
 void ahrs_hardiron_update(orient_ahrs *e, orient_vec3 mag);
+void ahrs_hardiron_drop(orient_ahrs *e); /* the hard iron went away: estimate and normal equations forgotten */
 
 #endif

@@ -143,7 +143,9 @@ typedef struct {
     orient_real ref_var;       /* relative^2, the reference's own variance */
     orient_real cand_norm, cand_dip, cand_t; /* candidate for a new homogeneous field */
     orient_real incons_t;      /* s the heading innovation has been inconsistent while the field passed */
-    orient_real e2;            /* rad^2, low-passed squared heading innovation beyond its white noise */
+    orient_real e2;            /* rad^2, low-passed squared heading innovation (about em) beyond its white noise */
+    orient_real em;            /* rad, low-passed heading innovation (its mean over tau_mag_ref) */
+    orient_real llr;           /* log-likelihood ratio (CUSUM): the field without the hard-iron estimate fits better */
     orient_real vt;            /* rad^2, the inclination variance seen through the dip at the last field sample */
     orient_real res;           /* rad, the heading innovation left after the last update (what the next should be) */
     orient_real jump, jump_t;  /* rad, s: a step of the heading innovation held out as a disturbance, and since when */
