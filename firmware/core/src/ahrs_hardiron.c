@@ -133,13 +133,29 @@ void ahrs_hardiron_update(orient_ahrs *e, orient_vec3 mag)
         if (orient_vec3_norm(orient_vec3_sub(applied, hi->b)) > AHRS_HI_MIN) {
             /* the corrected field's norm and dip change: learn the reference again (from the next stable field) */
             ahrs_heading_forget_ref(e, orient_vec3_norm(orient_vec3_sub(applied, hi->b)));
-            /* and the heading, which was referenced to the uncorrected field: average it afresh (fast start)
-             * when the change is large enough to have turned it by degrees */
-            if (orient_vec3_norm(orient_vec3_sub(applied, hi->b)) > AHRS_HI_RESTART) {
+            /* and the heading, where it was referenced to the uncorrected field (the field not rejected: see
+             * ahrs_heading_forget_ref): average it afresh (fast start) when the change is large enough to have
+             * turned it by degrees */
+            if (orient_vec3_norm(orient_vec3_sub(applied, hi->b)) > AHRS_HI_RESTART && !e->head.dist) {
                 ahrs_heading_restart(e);
             }
         }
         hi->b = applied;
         hi->delay = z[0];
     }
+}
+
+/* the hard iron went away (ahrs_heading.c's test): no estimate applied, and the normal equations, which describe
+ * it, forgotten (the next pairs learn what is there now) */
+void ahrs_hardiron_drop(orient_ahrs *e)
+{
+    orient_ahrs_hardiron_state *hi = &e->hi;
+    hi->b = orient_vec3_make(0, 0, 0);
+    for (int i = 0; i < 10; i++) {
+        hi->A[i] = 0;
+    }
+    for (int i = 0; i < 4; i++) {
+        hi->y[i] = 0;
+    }
+    hi->have_ref = false;
 }
