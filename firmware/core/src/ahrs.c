@@ -309,14 +309,16 @@ void orient_ahrs_uncertainty(const orient_ahrs *ahrs, orient_real *incl_std, ori
     if (heading_std) {
         /* the filter's variance; in 9D also P_dd predicted to now (the filter predicts at magnetometer samples),
          * the inclination error seen through the dip at the last field sample (correlated over the inclination
-         * filter's time, so not averaged away by the heading filter) and the heading error the accepted
-         * innovations show beyond their white noise. Without a magnetometer the heading is only relative to the
-         * start: what has accumulated */
+         * filter's time, so not averaged away by the heading filter). Not the field's correlated floor e2 again:
+         * the filter's measurement variance holds it (R = R1 mag_corr_t / dt), so P_dd already has what of it the
+         * filter could not average away (adding it once more doubled it: heading coverage 95 / 79 / 70 % on
+         * BROAD / phones / simulated, 91 / 60 / 65 % without). Without a magnetometer the heading is only relative
+         * to the start: what has accumulated */
         const orient_ahrs_heading_state *hd = &ahrs->head;
         orient_real v = hd->var;
         if (ahrs->mode == ORIENT_MODE_9D && hd->n > 0) {
             orient_real t = hd->since;
-            v += t * (t * hd->pvv - 2 * hd->pdv) + hd->vt + (hd->e2 > ORIENT_R(0.0) ? hd->e2 : ORIENT_R(0.0));
+            v += t * (t * hd->pvv - 2 * hd->pdv) + hd->vt;
         }
         *heading_std = orient_sqrt(v < lim ? v : lim);
     }
