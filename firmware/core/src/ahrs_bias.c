@@ -198,10 +198,13 @@ void ahrs_bias_motion_update(orient_ahrs *e)
         }
         bs->init = true;
     }
-    for (int i = 0; i < nr; i++) { /* the accelerometer's cascade, so that both sides see the same lag */
-        bs->lp1[i] += k * (r[i] - bs->lp1[i]);
-        bs->lp[i] += k * (bs->lp1[i] - bs->lp[i]);
+    if (nr < 28) {
+        for (int i = nr; i < 28; i++) r[i] = ORIENT_R(0.0);
     }
+    /* the accelerometer's cascade, so that both sides see the same lag (all 28 and stage by stage: a fixed trip
+     * count of independent lanes, which the compiler vectorizes) */
+    for (int i = 0; i < 28; i++) bs->lp1[i] += k * (r[i] - bs->lp1[i]);
+    for (int i = 0; i < 28; i++) bs->lp[i] += k * (bs->lp1[i] - bs->lp[i]);
     /* Kalman prediction: the bias is a random walk that raises the variance by sigma_motion^2 per forgetting time
      * (VQF's choice), up to the prior */
     orient_real sm2 = s->bias_sigma_motion * s->bias_sigma_motion, p0 = s->bias_sigma_init * s->bias_sigma_init;
@@ -302,10 +305,19 @@ void ahrs_bias_motion_update(orient_ahrs *e)
          * error): weighted by sigma_motion^2 / (sigma_motion^2 + vh), 1/2 once the bias has settled */
         orient_real ms = T / s->tau_scale * n0 / (n0 + bs->var) / (pw + AHRS_SCALE_MIN_RATE * AHRS_SCALE_MIN_RATE) *
                          sm2 / (sm2 + vh);
-        for (int i = 0; i < 9; i++) {
-            orient_real lim_m = i % 4 ? s->cross_clip : s->scale_clip;
-            bs->gm[i] = ahrs_clamp(bs->gm[i] - ms * (L[8 + i] * ex + L[17 + i] * ey), lim_m);
-        }
+        orient_real *gm = bs->gm;
+        for (int i = 0; i < 9; i++) gm[i] -= ms * (L[8 + i] * ex + L[17 + i] * ey);
+        /* the diagonal (scale factors) within scale_clip, the rest (cross-axis) within cross_clip */
+        const orient_real cc = s->cross_clip, sc = s->scale_clip;
+        gm[0] = ahrs_clamp(gm[0], sc);
+        gm[1] = ahrs_clamp(gm[1], cc);
+        gm[2] = ahrs_clamp(gm[2], cc);
+        gm[3] = ahrs_clamp(gm[3], cc);
+        gm[4] = ahrs_clamp(gm[4], sc);
+        gm[5] = ahrs_clamp(gm[5], cc);
+        gm[6] = ahrs_clamp(gm[6], cc);
+        gm[7] = ahrs_clamp(gm[7], cc);
+        gm[8] = ahrs_clamp(gm[8], sc);
     }
 }
 
