@@ -11,7 +11,8 @@
 #include "orient/select.h"
 
 #define PI_D 3.14159265358979323846
-#define OFFLINE_WORK_PER_SAMPLE 14 /* doubles: forward quaternion 4, U 3, V 1, scratch 6 */
+#define ZP_WORK 7 /* doubles per sample for the zero-phase stage: frame I 4, filtered accelerometer 3 (>= the 6 of
+                   * the 9D heading fit's scratch, which reuses them) */
 
 /* The state flags that describe the estimate (joined over both passes), as opposed to the input row. */
 #define STATE_FLAGS                                                                                                 \
@@ -119,6 +120,18 @@ static dq dq_rz(double a)
 {
     dq r = {cos(a / 2), 0.0, 0.0, sin(a / 2)};
     return r;
+}
+
+/* The twist of a world-frame rotation d about the vertical (identity where it has none). */
+static dq twist_of(dq d)
+{
+    double nn = sqrt(d.w * d.w + d.z * d.z);
+    dq tw = {1.0, 0.0, 0.0, 0.0};
+    if (nn > 1e-12) {
+        tw.w = d.w / nn;
+        tw.z = d.z / nn;
+    }
+    return tw;
 }
 
 /* The carrier: the forward pass's heading on the joined inclination, q_c = twist_z(q_f (x) q_j^-1) (x) q_j. */
@@ -553,9 +566,249 @@ static fit_score heading_segment(size_t n, const double *t, const double *mag, d
     return score;
 }
 
+/* ---- the 6D inclination in hindsight: a zero-phase low-pass of the accelerometer in a gyro frame ---- */
+
+#define ZP_TAU 3.0        /* s: time constant of the zero-phase low-pass (VQF's tau_acc) */
+#define ZP_FIT_MAX 8      /* Gauss-Newton rounds of the bias correction at most */
+#define ZP_FIT_TOL 1e-5   /* rad/s: a round that moves it less ends the fit */
+
+/* Inverse of a symmetric 3x3 matrix packed 00 01 02 11 12 22; 0 on success. */
+static int sym3_inv(const double p[6], double out[6])
+{
+    double c00 = p[3] * p[5] - p[4] * p[4], c01 = p[2] * p[4] - p[1] * p[5], c02 = p[1] * p[4] - p[2] * p[3];
+    double det = p[0] * c00 + p[1] * c01 + p[2] * c02;
+    if (!(fabs(det) > 1e-300) || !isfinite(det)) return -1;
+    out[0] = c00 / det;
+    out[1] = c01 / det;
+    out[2] = c02 / det;
+    out[3] = (p[0] * p[5] - p[2] * p[2]) / det;
+    out[4] = (p[1] * p[2] - p[0] * p[4]) / det;
+    out[5] = (p[0] * p[3] - p[1] * p[1]) / det;
+    return 0;
+}
+
+/* Second-order Butterworth low-pass (cut-off sqrt(2) / (2 pi tau), as VQF's), direct form II transposed. */
+typedef struct {
+    double b0, b1, b2, a1, a2;
+} bw2;
+
+static bw2 bw2_make(double tau, double ts)
+{
+    bw2 f;
+    double fc = sqrt(2.0) / (2.0 * PI_D * tau), c = tan(PI_D * fc * ts), d = c * c + sqrt(2.0) * c + 1.0;
+    f.b0 = c * c / d;
+    f.b1 = 2.0 * f.b0;
+    f.b2 = f.b0;
+    f.a1 = 2.0 * (c * c - 1.0) / d;
+    f.a2 = (1.0 - sqrt(2.0) * c + c * c) / d;
+    return f;
+}
+
+/* Filters the rows s..e-1 of x (3 per row) in place, forward (dir +1) or backward, from the steady state of x0. */
+static void bw2_run(const bw2 *f, double *x, size_t s, size_t e, int dir, const double x0[3])
+{
+    double z0[3], z1[3];
+    for (size_t j = 0; j < 3; j++) {
+        z1[j] = (f->b2 - f->a2) * x0[j];
+        z0[j] = (f->b1 - f->a1) * x0[j] + z1[j];
+    }
+    for (size_t i = 0; i < e - s; i++) {
+        size_t k = dir > 0 ? s + i : e - 1 - i;
+        for (size_t j = 0; j < 3; j++) {
+            double in = x[3 * k + j], y = f->b0 * in + z0[j];
+            z0[j] = f->b1 * in - f->a1 * y + z1[j];
+            z1[j] = f->b2 * in - f->a2 * y;
+            x[3 * k + j] = y;
+        }
+    }
+}
+
+/* Frame I over the rows s..e-1: the gyro less the bias (the joined estimate b plus the constant correction db)
+ * integrated from q (zq, 4 per row); the accelerometer rotated into it (za, 3 per row; a row without a sample
+ * holds the last one, rows before the first take the first), low-passed zero-phase. 0 when there is no
+ * accelerometer sample. */
+static int zp_frame(size_t s, size_t e, const double *t, const double *gyr, const double *acc, const double *b,
+                    const double db[3], dq q, double *zq, double *za)
+{
+    double last[3] = {NAN, NAN, NAN}, sum[3] = {0, 0, 0};
+    size_t cnt = 0, k, first = e;
+    for (k = s; k < e; k++) {
+        const double *g = gyr + 3 * k, *a = acc + 3 * k;
+        double dt = k > s ? t[k] - t[k - 1] : 0.0;
+        if (k > s && !isnan(g[0]) && !isnan(g[1]) && !isnan(g[2]) && dt > 0 && isfinite(dt)) {
+            double w[3] = {g[0] - b[3 * k] - db[0], g[1] - b[3 * k + 1] - db[1], g[2] - b[3 * k + 2] - db[2]};
+            double nw = sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
+            if (nw > 1e-300) {
+                double sn = sin(nw * dt / 2) / nw;
+                dq st = {cos(nw * dt / 2), sn * w[0], sn * w[1], sn * w[2]};
+                q = dq_mul(q, st);
+                double nq = sqrt(q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z);
+                q.w /= nq;
+                q.x /= nq;
+                q.y /= nq;
+                q.z /= nq;
+            }
+        }
+        zq[4 * k] = q.w;
+        zq[4 * k + 1] = q.x;
+        zq[4 * k + 2] = q.y;
+        zq[4 * k + 3] = q.z;
+        if (!isnan(a[0]) && !isnan(a[1]) && !isnan(a[2])) {
+            dq_rotate(q, a, last);
+            if (first == e) first = k;
+            if (t[k] - t[first] <= ZP_TAU) { /* the forward filter starts from the mean of the first tau */
+                for (size_t j = 0; j < 3; j++) sum[j] += last[j];
+                cnt++;
+            }
+        }
+        for (size_t j = 0; j < 3; j++) za[3 * k + j] = last[j];
+    }
+    if (cnt == 0) return 0;
+    for (k = s; k < first; k++)
+        for (size_t j = 0; j < 3; j++) za[3 * k + j] = za[3 * first + j];
+    double ts = e - s > 1 ? (t[e - 1] - t[s]) / (double)(e - 1 - s) : 0.01;
+    if (!(ts > 0) || !isfinite(ts)) return 0;
+    bw2 f = bw2_make(ZP_TAU, ts);
+    double x0[3] = {sum[0] / (double)cnt, sum[1] / (double)cnt, sum[2] / (double)cnt};
+    bw2_run(&f, za, s, e, +1, x0);
+    double x1[3] = {za[3 * (e - 1)], za[3 * (e - 1) + 1], za[3 * (e - 1) + 2]};
+    bw2_run(&f, za, s, e, -1, x1);
+    return 1;
+}
+
+/* One Gauss-Newton step of the constant bias correction that keeps the filtered gravity direction in frame I
+ * steadiest. A bias error e (rate integrated too large by e) turns frame I by theta(t) = B(t) e, B the integral
+ * of the body->I rotation matrix, so the unit filtered vector is v(t) = c - [c]x B(t) e to first order: least
+ * squares over the rows with c eliminated (J and v centred), each row weighted dt / tau (about one independent
+ * value per time constant) against the filtered direction's noise (acc_dir_noise), with the prior e ~ N(0,
+ * bias_sigma_init^2) for the directions the motion leaves unobserved. Returns e in de; 0 on success. */
+static int zp_fit(size_t s, size_t e, const double *t, const double *zq, const double *za, double sig_v,
+                  double sig_b, double de[3])
+{
+    double cbar[3] = {0, 0, 0}, sw = 0.0, sv[3] = {0, 0, 0}, sJ[9] = {0}, A[9] = {0}, rhs[3] = {0, 0, 0};
+    size_t k;
+    for (k = s; k < e; k++) {
+        const double *v = za + 3 * k;
+        double nv = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+        if (nv > 0)
+            for (size_t j = 0; j < 3; j++) cbar[j] += v[j] / nv;
+    }
+    double nc = sqrt(cbar[0] * cbar[0] + cbar[1] * cbar[1] + cbar[2] * cbar[2]);
+    if (!(nc > 0)) return -1;
+    for (size_t j = 0; j < 3; j++) cbar[j] /= nc;
+    /* two sweeps: the weighted means of v and J, then the centred normal equations */
+    for (int sweep = 0; sweep < 2; sweep++) {
+        double B[9] = {0}, mv[3], mJ[9];
+        for (size_t j = 0; j < 3; j++) mv[j] = sw > 0 ? sv[j] / sw : 0.0;
+        for (size_t j = 0; j < 9; j++) mJ[j] = sw > 0 ? sJ[j] / sw : 0.0;
+        for (k = s; k < e; k++) {
+            double dt = k > s ? t[k] - t[k - 1] : 0.0;
+            if (!(dt > 0) || !isfinite(dt)) dt = 0.0;
+            dq q = dq_load(zq + 4 * k);
+            for (size_t j = 0; j < 3; j++) { /* column j of the body->I rotation matrix */
+                double ej[3] = {0, 0, 0}, c[3];
+                ej[j] = 1.0;
+                dq_rotate(q, ej, c);
+                for (size_t i = 0; i < 3; i++) B[3 * i + j] += c[i] * dt;
+            }
+            const double *v = za + 3 * k;
+            double nv = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+            if (!(nv > 0) || !(dt > 0)) continue;
+            double u[3] = {v[0] / nv, v[1] / nv, v[2] / nv}, J[9], wk = dt / ZP_TAU;
+            for (size_t j = 0; j < 3; j++) { /* J = -[c]x B, column by column */
+                J[j] = -(cbar[1] * B[6 + j] - cbar[2] * B[3 + j]);
+                J[3 + j] = -(cbar[2] * B[j] - cbar[0] * B[6 + j]);
+                J[6 + j] = -(cbar[0] * B[3 + j] - cbar[1] * B[j]);
+            }
+            if (sweep == 0) {
+                for (size_t j = 0; j < 3; j++) sv[j] += wk * u[j];
+                for (size_t j = 0; j < 9; j++) sJ[j] += wk * J[j];
+                sw += wk;
+                continue;
+            }
+            double r[3], Jc[9];
+            for (size_t j = 0; j < 3; j++) r[j] = u[j] - mv[j];
+            for (size_t j = 0; j < 9; j++) Jc[j] = J[j] - mJ[j];
+            for (size_t i = 0; i < 3; i++) {
+                for (size_t j = 0; j < 3; j++)
+                    A[3 * i + j] += wk * (Jc[i] * Jc[j] + Jc[3 + i] * Jc[3 + j] + Jc[6 + i] * Jc[6 + j]);
+                rhs[i] += wk * (Jc[i] * r[0] + Jc[3 + i] * r[1] + Jc[6 + i] * r[2]);
+            }
+        }
+    }
+    double lam = (sig_v * sig_v) / (sig_b * sig_b);
+    double Ap[6] = {A[0] + lam, A[1], A[2], A[4] + lam, A[5], A[8] + lam}, inv[6];
+    if (sym3_inv(Ap, inv) != 0) return -1;
+    de[0] = inv[0] * rhs[0] + inv[1] * rhs[1] + inv[2] * rhs[2];
+    de[1] = inv[1] * rhs[0] + inv[3] * rhs[1] + inv[4] * rhs[2];
+    de[2] = inv[2] * rhs[0] + inv[4] * rhs[1] + inv[5] * rhs[2];
+    return isfinite(de[0]) && isfinite(de[1]) && isfinite(de[2]) ? 0 : -1;
+}
+
+/* The rows s..e-1, a stretch without a gap: frame I from the joined orientation at s with the joined bias, the
+ * bias corrected by zp_fit until it converges; each row's inclination is then the rotation that makes the
+ * filtered vector vertical (the joined heading is kept), and the correction is added to the reported bias. */
+static void zero_phase_segment(size_t s, size_t e, const double *t, const double *gyr, const double *acc,
+                               double *quat, double *bias, double *zq, double *za, double sig_v, double sig_b)
+{
+    dq q0 = dq_load(quat + 4 * s);
+    double db[3] = {0, 0, 0};
+    size_t k;
+    for (int it = 0;; it++) {
+        if (!zp_frame(s, e, t, gyr, acc, bias, db, q0, zq, za)) return; /* no accelerometer: the join stands */
+        double de[3];
+        if (it == ZP_FIT_MAX || zp_fit(s, e, t, zq, za, sig_v, sig_b, de) != 0) break;
+        for (size_t j = 0; j < 3; j++) db[j] += de[j];
+        if (sqrt(de[0] * de[0] + de[1] * de[1] + de[2] * de[2]) < ZP_FIT_TOL) {
+            if (!zp_frame(s, e, t, gyr, acc, bias, db, q0, zq, za)) return;
+            break;
+        }
+    }
+    for (k = s; k < e; k++) {
+        const double *v = za + 3 * k;
+        double nv = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+        if (!(nv > 0)) continue;
+        double vx = v[0] / nv, vy = v[1] / nv, vz = v[2] / nv, cw = sqrt(fmax((vz + 1.0) / 2.0, 0.0));
+        dq corr = {0.0, 1.0, 0.0, 0.0}; /* the filtered vector pointing down: a half-turn */
+        if (cw > 1e-6) {
+            corr.w = cw;
+            corr.x = 0.5 * vy / cw;
+            corr.y = -0.5 * vx / cw;
+            corr.z = 0.0;
+        }
+        dq qz = dq_mul(corr, dq_load(zq + 4 * k)), qj = dq_load(quat + 4 * k);
+        dq r = dq_mul(twist_of(dq_mul(qj, dq_conj(qz))), qz); /* turned about the vertical onto the joined heading */
+        double sg = r.w * qj.w + r.x * qj.x + r.y * qj.y + r.z * qj.z < 0 ? -1.0 : 1.0;
+        quat[4 * k] = sg * r.w;
+        quat[4 * k + 1] = sg * r.x;
+        quat[4 * k + 2] = sg * r.y;
+        quat[4 * k + 3] = sg * r.z;
+        for (size_t j = 0; j < 3; j++) bias[3 * k + j] += db[j];
+    }
+}
+
+/* The zero-phase inclination (zero_phase_segment) on each stretch between gaps (a gap loses an unknown
+ * rotation). work: 7 doubles per row. */
+static void zero_phase(const orient_ahrs_settings *settings, size_t n, const double *t, const double *gyr,
+                       const double *acc, double *quat, double *bias, const uint32_t *flags, double *work)
+{
+    const orient_ahrs_settings *st = settings ? settings : &orient_ahrs_default_settings;
+    double sig_v = (double)st->acc_dir_noise, sig_b = (double)st->bias_sigma_init;
+    if (!(sig_v > 0)) sig_v = 0.005;
+    if (!(sig_b > 0)) sig_b = 0.005;
+    size_t s = 0;
+    for (size_t k = 1; k <= n; k++) {
+        if (k == n || (flags[k] & ORIENT_AHRS_GAP)) {
+            zero_phase_segment(s, k, t, gyr, acc, quat, bias, work, work + 4 * n, sig_v, sig_b);
+            s = k;
+        }
+    }
+}
+
 size_t orient_offline_work_size(size_t n, orient_mode mode)
 {
-    return mode == ORIENT_MODE_9D ? n * OFFLINE_WORK_PER_SAMPLE * sizeof(double) : 0;
+    /* 9D: forward quaternion 4, U 3, V 1, then 7 shared by the zero-phase stage and the heading fit's 6 */
+    return n * (mode == ORIENT_MODE_9D ? 8 + ZP_WORK : ZP_WORK) * sizeof(double);
 }
 
 int orient_offline_run(const orient_ahrs_settings *settings, orient_mode mode, size_t n, const double *t,
@@ -679,6 +932,8 @@ int orient_offline_run(const orient_ahrs_settings *settings, orient_mode mode, s
         std[2 * k + 0] = (1.0 - wi) * sqrt(vif) + wi * sqrt(vib);
         std[2 * k + 1] = (1.0 - wh) * sqrt(vhf) + wh * sqrt(vhb);
     }
+    /* 5. the inclination in hindsight: zero-phase (see zero_phase) */
+    if (acc) zero_phase(settings, n, t, gyr, acc, quat, bias, flags, (double *)work + (nine ? 8 * n : 0));
     if (nine && mag) {
         /* the online hard-iron estimate after the whole recording: a forward 9D pass */
         orient_batch b9;
