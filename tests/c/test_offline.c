@@ -83,6 +83,8 @@ typedef struct {
 /* A recording moving from its first sample (no rest to learn the bias from), at rate hz for dur s: a constant gyro
  * bias (rad/s), noise, a magnetometer every mag_every samples (NaN rows between), optionally a field disturbance
  * of dist_frac of the Earth field from 25 to 35 s and a gap of gap_s at 30 s. */
+static double lin_acc = 0; /* m/s^2: amplitude of a non-gravity acceleration (a jog's bounce), 0 = none */
+
 static rec make(double hz, double dur, const double bias[3], int mag_every, double dist_frac, double gap_s)
 {
     rec r;
@@ -105,7 +107,10 @@ static rec make(double hz, double dur, const double bias[3], int mag_every, doub
         r.truth[k] = q;
         for (size_t j = 0; j < 3; j++) r.gyr[3 * k + j] = w[j] + bias[j] + 0.003 * gauss();
         double f[3], m[3], bw[3] = {b_earth[0], b_earth[1], b_earth[2]};
-        to_body(q, g, f);
+        /* specific force: gravity's reaction plus the body's acceleration (a bounded velocity: sinusoids) */
+        double gf[3] = {g[0] + lin_acc * sin(2 * PI * 1.7 * t), g[1] + 0.6 * lin_acc * cos(2 * PI * 1.3 * t + 0.4),
+                        g[2] + 0.8 * lin_acc * sin(2 * PI * 2.9 * t + 1.1)};
+        to_body(q, gf, f);
         for (size_t j = 0; j < 3; j++) r.acc[3 * k + j] = f[j] + 0.05 * gauss();
         if (dist_frac > 0 && t > 25.0 && t < 35.0) {
             double nb = sqrt(20.0 * 20.0 + 45.0 * 45.0) * dist_frac;
@@ -290,6 +295,33 @@ static void test_deterministic(void)
     drop(&r);
 }
 
+/* Running: a large non-gravity acceleration all the time (4 m/s^2 bounces) on top of the turning and an unknown
+ * bias. The causal passes, each correcting with a few seconds of accelerometer, keep some of the bounce and learn a
+ * biased bias; in hindsight the accelerometer is averaged zero-phase in a frame the gyro carries, with the bias
+ * that keeps gravity steadiest in it. (The join of the causal passes alone, before: 0.31 deg here; now 0.09.) */
+static void test_running_bounce(void)
+{
+    const double bias[3] = {2.0 * DEGR, -1.5 * DEGR, 3.0 * DEGR};
+    lin_acc = 4.0;
+    rec r = make(100, 90, bias, 2, 0, 0);
+    lin_acc = 0;
+    out on = alloc_out(r.n), off = alloc_out(r.n);
+    online(&r, ORIENT_MODE_6D, &on);
+    CHECK(offline(&r, ORIENT_MODE_6D, &off) == ORIENT_OK);
+    check_sane(&r, &off, "6D running");
+    double e_on = rms(&r, &on, 2, 0, 90), e_off = rms(&r, &off, 2, 0, 90), be = 0;
+    for (size_t k = 0; k < r.n; k++)
+        for (size_t j = 0; j < 3; j++) be += (off.b[3 * k + j] - bias[j]) * (off.b[3 * k + j] - bias[j]);
+    be = sqrt(be / (double)r.n) / DEGR;
+    printf("6D inclination RMS with 4 m/s^2 bounces: online %.2f deg, offline %.2f; bias RMS error %.3f deg/s\n", e_on,
+           e_off, be);
+    CHECK_MSG(e_off < 0.2, "offline inclination %.2f deg through the bounces", e_off);
+    CHECK_MSG(be < 0.15, "offline bias off by %.3f deg/s RMS", be);
+    free_out(&on);
+    free_out(&off);
+    drop(&r);
+}
+
 static void test_bad_arguments(void)
 {
     const double bias[3] = {0, 0, 0};
@@ -331,6 +363,7 @@ int main(void)
     test_field_disturbance_and_slow_magnetometer();
     test_hard_iron();
     test_gap();
+    test_running_bounce();
     test_deterministic();
     test_bad_arguments();
     return check_report("test_offline");

@@ -633,7 +633,12 @@ static int zp_frame(size_t s, size_t e, const double *t, const double *gyr, cons
     double last[3] = {NAN, NAN, NAN}, sum[3] = {0, 0, 0};
     size_t cnt = 0, k, first = e;
     for (k = s; k < e; k++) {
-        const double *g = gyr + 3 * k, *a = acc + 3 * k;
+        /* the samples at the estimator's precision, as the passes see them (see mag_row) */
+        double g[3], a[3];
+        for (size_t j = 0; j < 3; j++) {
+            g[j] = (double)(orient_real)gyr[3 * k + j];
+            a[j] = (double)(orient_real)acc[3 * k + j];
+        }
         double dt = k > s ? t[k] - t[k - 1] : 0.0;
         if (k > s && !isnan(g[0]) && !isnan(g[1]) && !isnan(g[2]) && dt > 0 && isfinite(dt)) {
             double w[3] = {g[0] - b[3 * k] - db[0], g[1] - b[3 * k + 1] - db[1], g[2] - b[3 * k + 2] - db[2]};

@@ -18,9 +18,17 @@
  *     proportion the two estimates' variances give (w = var_f / (var_f + var_b): the more certain one dominates),
  *     with orient_quat_pow (interp.h). The reported standard deviations are joined with the same
  *     weights (the passes share the samples, so their errors are taken as fully correlated), clamped to pi; the
- *     bias is joined with the inclination weight. A row where only one pass is initialized takes that pass. This
- *     is the 6D result.
- *  5. 9D: the heading from every clean magnetometer sample. The forward pass's heading on the joined inclination
+ *     bias is joined with the inclination weight. A row where only one pass is initialized takes that pass.
+ *  5. the inclination in hindsight (VQF offline's pipeline, with a fitted bias): the gyro less the joined bias is
+ *     integrated into a frame I (from the joined orientation at the first row), the accelerometer rotated into it
+ *     and low-passed zero-phase (second-order Butterworth forward and backward, tau 3 s); each row's inclination
+ *     is the rotation that makes the filtered vector vertical. Before that, a constant bias correction is fitted
+ *     (Gauss-Newton, up to 8 rounds): a bias error e turns frame I by B(t) e (B the integral of the body->I
+ *     rotation), so the filtered unit vector drifts by -[c]x B(t) e; least squares over the rows, each weighted
+ *     dt / tau against the filtered direction's noise (acc_dir_noise) with the prior e ~ N(0, bias_sigma_init^2)
+ *     for what the motion does not observe. The correction is added to the reported bias; the joined heading is
+ *     kept. One stretch per gap. This is the 6D result (the reported std is the join's).
+ * *  6. 9D: the heading from every clean magnetometer sample. The forward pass's heading on the joined inclination
  *     drifts by u . (b - b_hat) (u: the body's up, b_hat: that pass's bias estimate, b: the true bias), so its
  *     correction is d(t) = d0 - U(t) . b + V(t) with U the integral of u and V that of u . b_hat. Field samples
  *     within 6 % of the recording's reference norm and 4 deg of its reference dip (each the centre of the densest
@@ -39,10 +47,11 @@
  * the state flags (initialized, rest, rejections) of both passes; in 9D MAG_USED on every row once the heading
  * comes from the field, MAG_REJECTED on the field samples the heading fit left out.
  *
- * Memory: no heap; the caller gives the outputs (9 doubles and one uint32_t per sample) and, in 9D, a work area of
- * 14 doubles per sample (orient_offline_work_size); about 3 * sizeof(orient_batch) of stack. A whole file at
- * once: 76 B per sample in 6D, 188 B in 9D (a 200 Hz hour: 135 MB).
- * Cost: 5 estimator passes (6D); in 9D one more (a forward 9D pass, for its hard iron) and the heading fit's
+ * Memory: no heap; the caller gives the outputs (9 doubles and one uint32_t per sample) and a work area of 7
+ * doubles per sample in 6D, 15 in 9D (orient_offline_work_size); about 3 * sizeof(orient_batch) of stack. A whole
+ * file at once: 132 B per sample in 6D, 196 B in 9D (a 200 Hz hour: 95 / 141 MB).
+ * Cost: 5 estimator passes (6D) and up to 9 of the zero-phase stage (integration, filter, fit: each a fraction of
+ * an estimator pass); in 9D one more estimator pass (a forward 9D pass, for its hard iron) and the heading fit's
  * passes over the field samples (up to three fits: two to choose the hard iron, one to apply).
  * Deterministic: the same input gives the same output, bit for bit.
  */
@@ -64,8 +73,8 @@ extern "C" {
  * is a sample that is not integrated, reported as BAD_INPUT). settings NULL: orient_ahrs_default_settings. mode:
  * ORIENT_MODE_6D or ORIENT_MODE_9D.
  * Outputs, all required: quat[4n] (w, x, y, z, body->world ENU), bias[3n] (rad/s), std[2n] (inclination, heading,
- * rad), flags[n]. work: orient_offline_work_size(n, mode) bytes, aligned for double (9D: 14 doubles per sample;
- * 6D: none, work may be NULL).
+ * rad), flags[n]. work: orient_offline_work_size(n, mode) bytes, aligned for double (6D: 7 doubles per sample,
+ * 9D: 15).
  * Returns ORIENT_OK, or ORIENT_EINVAL (outputs untouched) for a NULL required array, n == 0, a work area too small,
  * or the gyro mode (which has no reference to smooth towards).
  */
