@@ -569,8 +569,8 @@ static fit_score heading_segment(size_t n, const double *t, const double *mag, d
 /* ---- the 6D inclination in hindsight: a zero-phase low-pass of the accelerometer in a gyro frame ---- */
 
 #define ZP_TAU 3.0        /* s: time constant of the zero-phase low-pass (VQF's tau_acc) */
-#define ZP_FIT_MAX 8      /* Gauss-Newton rounds of the bias correction at most */
-#define ZP_FIT_TOL 1e-5   /* rad/s: a round that moves it less ends the fit */
+#define ZP_FIT_MAX 40     /* Gauss-Newton rounds of the bias correction at most */
+#define ZP_FIT_TOL 1e-4   /* rad/s (0.006 deg/s): a round that moves it less ends the fit */
 
 /* Inverse of a symmetric 3x3 matrix packed 00 01 02 11 12 22; 0 on success. */
 static int sym3_inv(const double p[6], double out[6])

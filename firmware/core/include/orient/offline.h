@@ -23,12 +23,12 @@
  *     integrated into a frame I (from the joined orientation at the first row), the accelerometer rotated into it
  *     and low-passed zero-phase (second-order Butterworth forward and backward, tau 3 s); each row's inclination
  *     is the rotation that makes the filtered vector vertical. Before that, a constant bias correction is fitted
- *     (Gauss-Newton, up to 8 rounds): a bias error e turns frame I by B(t) e (B the integral of the body->I
- *     rotation), so the filtered unit vector drifts by -[c]x B(t) e; least squares over the rows, each weighted
- *     dt / tau against the filtered direction's noise (acc_dir_noise) with the prior e ~ N(0, bias_sigma_init^2)
- *     for what the motion does not observe. The correction is added to the reported bias; the joined heading is
- *     kept. One stretch per gap. This is the 6D result (the reported std is the join's).
- * *  6. 9D: the heading from every clean magnetometer sample. The forward pass's heading on the joined inclination
+ *     (Gauss-Newton, until a round moves it by < 1e-4 rad/s, at most 40 rounds): a bias error e turns frame I by B(t) e
+ *     (B the integral of the body->I rotation), so the filtered unit vector drifts by -[c]x B(t) e; least squares over
+ *     the rows, each weighted dt / tau against the filtered direction's noise (acc_dir_noise) with the prior e ~ N(0,
+ *     bias_sigma_init^2) for what the motion does not observe. The correction is added to the reported bias; the joined
+ *     heading is kept. One stretch per gap. This is the 6D result (the reported std is the join's).
+ *  6. 9D: the heading from every clean magnetometer sample. The forward pass's heading on the joined inclination
  *     drifts by u . (b - b_hat) (u: the body's up, b_hat: that pass's bias estimate, b: the true bias), so its
  *     correction is d(t) = d0 - U(t) . b + V(t) with U the integral of u and V that of u . b_hat. Field samples
  *     within 6 % of the recording's reference norm and 4 deg of its reference dip (each the centre of the densest
@@ -50,8 +50,8 @@
  * Memory: no heap; the caller gives the outputs (9 doubles and one uint32_t per sample) and a work area of 7
  * doubles per sample in 6D, 15 in 9D (orient_offline_work_size); about 3 * sizeof(orient_batch) of stack. A whole
  * file at once: 132 B per sample in 6D, 196 B in 9D (a 200 Hz hour: 95 / 141 MB).
- * Cost: 5 estimator passes (6D) and up to 9 of the zero-phase stage (integration, filter, fit: each a fraction of
- * an estimator pass); in 9D one more estimator pass (a forward 9D pass, for its hard iron) and the heading fit's
+ * Cost: 5 estimator passes (6D) and up to 41 rounds of the zero-phase stage (integration, filter, fit: each a fraction
+ * of an estimator pass); in 9D one more estimator pass (a forward 9D pass, for its hard iron) and the heading fit's
  * passes over the field samples (up to three fits: two to choose the hard iron, one to apply).
  * Deterministic: the same input gives the same output, bit for bit.
  */
