@@ -688,9 +688,9 @@ static int zp_frame(size_t s, size_t e, const double *t, const double *gyr, cons
  * value per time constant) against the filtered direction's noise (acc_dir_noise), with the prior e ~ N(0,
  * bias_sigma_init^2) for the directions the motion leaves unobserved. Returns e in de; 0 on success. */
 static int zp_fit(size_t s, size_t e, const double *t, const double *zq, const double *za, double sig_v,
-                  double sig_b, double de[3])
+                  double sig_b, double de[3], double *spread)
 {
-    double cbar[3] = {0, 0, 0}, sw = 0.0, sv[3] = {0, 0, 0}, sJ[9] = {0}, A[9] = {0}, rhs[3] = {0, 0, 0};
+    double ss = 0.0, cbar[3] = {0, 0, 0}, sw = 0.0, sv[3] = {0, 0, 0}, sJ[9] = {0}, A[9] = {0}, rhs[3] = {0, 0, 0};
     size_t k;
     for (k = s; k < e; k++) {
         const double *v = za + 3 * k;
@@ -739,8 +739,10 @@ static int zp_fit(size_t s, size_t e, const double *t, const double *zq, const d
                     A[3 * i + j] += wk * (Jc[i] * Jc[j] + Jc[3 + i] * Jc[3 + j] + Jc[6 + i] * Jc[6 + j]);
                 rhs[i] += wk * (Jc[i] * r[0] + Jc[3 + i] * r[1] + Jc[6 + i] * r[2]);
             }
+            ss += wk * (r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
         }
     }
+    *spread = ss;
     double lam = (sig_v * sig_v) / (sig_b * sig_b);
     double Ap[6] = {A[0] + lam, A[1], A[2], A[4] + lam, A[5], A[8] + lam}, inv[6];
     if (sym3_inv(Ap, inv) != 0) return -1;
@@ -757,13 +759,22 @@ static void zero_phase_segment(size_t s, size_t e, const double *t, const double
                                double *quat, double *bias, double *zq, double *za, double sig_v, double sig_b)
 {
     dq q0 = dq_load(quat + 4 * s);
-    double db[3] = {0, 0, 0};
+    double db[3] = {0, 0, 0}, prev[3] = {0, 0, 0}, prev_spread = HUGE_VAL;
     size_t k;
     for (int it = 0;; it++) {
         if (!zp_frame(s, e, t, gyr, acc, bias, db, q0, zq, za)) return; /* no accelerometer: the join stands */
-        double de[3];
-        if (it == ZP_FIT_MAX || zp_fit(s, e, t, zq, za, sig_v, sig_b, de) != 0) break;
-        for (size_t j = 0; j < 3; j++) db[j] += de[j];
+        double de[3], spread;
+        if (it == ZP_FIT_MAX || zp_fit(s, e, t, zq, za, sig_v, sig_b, de, &spread) != 0) break;
+        if (!(spread <= prev_spread)) { /* a round that made gravity less steady in frame I: undone, the fit ends */
+            for (size_t j = 0; j < 3; j++) db[j] = prev[j];
+            if (!zp_frame(s, e, t, gyr, acc, bias, db, q0, zq, za)) return;
+            break;
+        }
+        prev_spread = spread;
+        for (size_t j = 0; j < 3; j++) {
+            prev[j] = db[j];
+            db[j] += de[j];
+        }
         if (sqrt(de[0] * de[0] + de[1] * de[1] + de[2] * de[2]) < ZP_FIT_TOL) {
             if (!zp_frame(s, e, t, gyr, acc, bias, db, q0, zq, za)) return;
             break;

@@ -26,7 +26,8 @@
  *     (Gauss-Newton, until a round moves it by < 1e-4 rad/s, at most 40 rounds): a bias error e turns frame I by B(t) e
  *     (B the integral of the body->I rotation), so the filtered unit vector drifts by -[c]x B(t) e; least squares over
  *     the rows, each weighted dt / tau against the filtered direction's noise (acc_dir_noise) with the prior e ~ N(0,
- *     bias_sigma_init^2) for what the motion does not observe. The correction is added to the reported bias; the joined
+ *     bias_sigma_init^2) for what the motion does not observe; a round that leaves the filtered direction's spread
+ *     larger is undone and ends the fit. The correction is added to the reported bias; the joined
  *     heading is kept. One stretch per gap. This is the 6D result (the reported std is the join's).
  *  6. 9D: the heading from every clean magnetometer sample. The forward pass's heading on the joined inclination
  *     drifts by u . (b - b_hat) (u: the body's up, b_hat: that pass's bias estimate, b: the true bias), so its
