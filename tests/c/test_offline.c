@@ -331,8 +331,8 @@ static void test_bad_arguments(void)
     double before = o.q[0];
     size_t ws = orient_offline_work_size(r.n, ORIENT_MODE_9D);
     void *w = malloc(ws);
-    CHECK(ws == r.n * 15 * sizeof(double));
-    CHECK(orient_offline_work_size(r.n, ORIENT_MODE_6D) == r.n * 7 * sizeof(double));
+    CHECK(ws == r.n * 24 * sizeof(double));
+    CHECK(orient_offline_work_size(r.n, ORIENT_MODE_6D) == r.n * 16 * sizeof(double));
     CHECK(orient_offline_run(NULL, ORIENT_MODE_9D, 0, r.t, r.gyr, r.acc, r.mag, o.q, o.b, o.s, o.f, w, ws) ==
           ORIENT_EINVAL);
     CHECK(orient_offline_run(NULL, ORIENT_MODE_GYRO, r.n, r.t, r.gyr, r.acc, r.mag, o.q, o.b, o.s, o.f, w, ws) ==

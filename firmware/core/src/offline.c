@@ -11,8 +11,8 @@
 #include "orient/select.h"
 
 #define PI_D 3.14159265358979323846
-#define ZP_WORK 7 /* doubles per sample for the zero-phase stage: frame I 4, filtered accelerometer 3 (>= the 6 of
-                   * the 9D heading fit's scratch, which reuses them) */
+#define ZP_WORK 16 /* doubles per sample for the zero-phase stage: frame I 4, filtered accelerometer 3, the drift's
+                    * regressor B 9 (>= the 6 of the 9D heading fit's scratch, which reuses them) */
 
 /* The state flags that describe the estimate (joined over both passes), as opposed to the input row. */
 #define STATE_FLAGS                                                                                                 \
@@ -687,8 +687,8 @@ static int zp_frame(size_t s, size_t e, const double *t, const double *gyr, cons
  * squares over the rows with c eliminated (J and v centred), each row weighted dt / tau (about one independent
  * value per time constant) against the filtered direction's noise (acc_dir_noise), with the prior e ~ N(0,
  * bias_sigma_init^2) for the directions the motion leaves unobserved. Returns e in de; 0 on success. */
-static int zp_fit(size_t s, size_t e, const double *t, const double *zq, const double *za, double sig_v,
-                  double sig_b, double de[3], double *spread)
+static int zp_fit(size_t n, size_t s, size_t e, const double *t, const double *zq, const double *za, double *wb,
+                  double sig_v, double sig_b, double de[3], double *spread)
 {
     double ss = 0.0, cbar[3] = {0, 0, 0}, sw = 0.0, sv[3] = {0, 0, 0}, sJ[9] = {0}, A[9] = {0}, rhs[3] = {0, 0, 0};
     size_t k;
@@ -701,11 +701,10 @@ static int zp_fit(size_t s, size_t e, const double *t, const double *zq, const d
     double nc = sqrt(cbar[0] * cbar[0] + cbar[1] * cbar[1] + cbar[2] * cbar[2]);
     if (!(nc > 0)) return -1;
     for (size_t j = 0; j < 3; j++) cbar[j] /= nc;
-    /* two sweeps: the weighted means of v and J, then the centred normal equations */
-    for (int sweep = 0; sweep < 2; sweep++) {
-        double B[9] = {0}, mv[3], mJ[9];
-        for (size_t j = 0; j < 3; j++) mv[j] = sw > 0 ? sv[j] / sw : 0.0;
-        for (size_t j = 0; j < 9; j++) mJ[j] = sw > 0 ? sJ[j] / sw : 0.0;
+    /* B(t), then low-passed like the accelerometer (the filtered vector follows the filtered drift): column j of B
+     * in wb[3 n j + 3 k ..] */
+    {
+        double B[9] = {0};
         for (k = s; k < e; k++) {
             double dt = k > s ? t[k] - t[k - 1] : 0.0;
             if (!(dt > 0) || !isfinite(dt)) dt = 0.0;
@@ -714,8 +713,32 @@ static int zp_fit(size_t s, size_t e, const double *t, const double *zq, const d
                 double ej[3] = {0, 0, 0}, c[3];
                 ej[j] = 1.0;
                 dq_rotate(q, ej, c);
-                for (size_t i = 0; i < 3; i++) B[3 * i + j] += c[i] * dt;
+                for (size_t i = 0; i < 3; i++) {
+                    B[3 * i + j] += c[i] * dt;
+                    wb[3 * n * j + 3 * k + i] = B[3 * i + j];
+                }
             }
+        }
+        double ts = e - s > 1 ? (t[e - 1] - t[s]) / (double)(e - 1 - s) : 0.01;
+        if (!(ts > 0) || !isfinite(ts)) return -1;
+        bw2 f = bw2_make(ZP_TAU, ts);
+        for (size_t j = 0; j < 3; j++) {
+            double *col = wb + 3 * n * j;
+            double x0[3] = {col[3 * s], col[3 * s + 1], col[3 * s + 2]};
+            bw2_run(&f, col, s, e, +1, x0);
+            double x1[3] = {col[3 * (e - 1)], col[3 * (e - 1) + 1], col[3 * (e - 1) + 2]};
+            bw2_run(&f, col, s, e, -1, x1);
+        }
+    }
+    /* two sweeps: the weighted means of v and J, then the centred normal equations */
+    for (int sweep = 0; sweep < 2; sweep++) {
+        double mv[3], mJ[9];
+        for (size_t j = 0; j < 3; j++) mv[j] = sw > 0 ? sv[j] / sw : 0.0;
+        for (size_t j = 0; j < 9; j++) mJ[j] = sw > 0 ? sJ[j] / sw : 0.0;
+        for (k = s; k < e; k++) {
+            double dt = k > s ? t[k] - t[k - 1] : 0.0, B[9];
+            for (size_t j = 0; j < 3; j++)
+                for (size_t i = 0; i < 3; i++) B[3 * i + j] = wb[3 * n * j + 3 * k + i];
             const double *v = za + 3 * k;
             double nv = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
             if (!(nv > 0) || !(dt > 0)) continue;
@@ -755,8 +778,9 @@ static int zp_fit(size_t s, size_t e, const double *t, const double *zq, const d
 /* The rows s..e-1, a stretch without a gap: frame I from the joined orientation at s with the joined bias, the
  * bias corrected by zp_fit until it converges; each row's inclination is then the rotation that makes the
  * filtered vector vertical (the joined heading is kept), and the correction is added to the reported bias. */
-static void zero_phase_segment(size_t s, size_t e, const double *t, const double *gyr, const double *acc,
-                               double *quat, double *bias, double *zq, double *za, double sig_v, double sig_b)
+static void zero_phase_segment(size_t n, size_t s, size_t e, const double *t, const double *gyr, const double *acc,
+                               double *quat, double *bias, double *zq, double *za, double *wb, double sig_v,
+                               double sig_b)
 {
     dq q0 = dq_load(quat + 4 * s);
     double db[3] = {0, 0, 0}, prev[3] = {0, 0, 0}, prev_spread = HUGE_VAL;
@@ -764,7 +788,7 @@ static void zero_phase_segment(size_t s, size_t e, const double *t, const double
     for (int it = 0;; it++) {
         if (!zp_frame(s, e, t, gyr, acc, bias, db, q0, zq, za)) return; /* no accelerometer: the join stands */
         double de[3], spread;
-        if (it == ZP_FIT_MAX || zp_fit(s, e, t, zq, za, sig_v, sig_b, de, &spread) != 0) break;
+        if (it == ZP_FIT_MAX || zp_fit(n, s, e, t, zq, za, wb, sig_v, sig_b, de, &spread) != 0) break;
         if (!(spread <= prev_spread)) { /* a round that made gravity less steady in frame I: undone, the fit ends */
             for (size_t j = 0; j < 3; j++) db[j] = prev[j];
             if (!zp_frame(s, e, t, gyr, acc, bias, db, q0, zq, za)) return;
@@ -804,7 +828,7 @@ static void zero_phase_segment(size_t s, size_t e, const double *t, const double
 }
 
 /* The zero-phase inclination (zero_phase_segment) on each stretch between gaps (a gap loses an unknown
- * rotation). work: 7 doubles per row. */
+ * rotation). work: ZP_WORK doubles per row. */
 static void zero_phase(const orient_ahrs_settings *settings, size_t n, const double *t, const double *gyr,
                        const double *acc, double *quat, double *bias, const uint32_t *flags, double *work)
 {
@@ -815,7 +839,7 @@ static void zero_phase(const orient_ahrs_settings *settings, size_t n, const dou
     size_t s = 0;
     for (size_t k = 1; k <= n; k++) {
         if (k == n || (flags[k] & ORIENT_AHRS_GAP)) {
-            zero_phase_segment(s, k, t, gyr, acc, quat, bias, work, work + 4 * n, sig_v, sig_b);
+            zero_phase_segment(n, s, k, t, gyr, acc, quat, bias, work, work + 4 * n, work + 7 * n, sig_v, sig_b);
             s = k;
         }
     }
@@ -823,7 +847,7 @@ static void zero_phase(const orient_ahrs_settings *settings, size_t n, const dou
 
 size_t orient_offline_work_size(size_t n, orient_mode mode)
 {
-    /* 9D: forward quaternion 4, U 3, V 1, then 7 shared by the zero-phase stage and the heading fit's 6 */
+    /* 9D: forward quaternion 4, U 3, V 1, then the zero-phase stage's, reused by the heading fit's 6 */
     return n * (mode == ORIENT_MODE_9D ? 8 + ZP_WORK : ZP_WORK) * sizeof(double);
 }
 

@@ -19,16 +19,17 @@
  *     with orient_quat_pow (interp.h). The reported standard deviations are joined with the same
  *     weights (the passes share the samples, so their errors are taken as fully correlated), clamped to pi; the
  *     bias is joined with the inclination weight. A row where only one pass is initialized takes that pass.
- *  5. the inclination in hindsight (VQF offline's pipeline, with a fitted bias): the gyro less the joined bias is
- *     integrated into a frame I (from the joined orientation at the first row), the accelerometer rotated into it
- *     and low-passed zero-phase (second-order Butterworth forward and backward, tau 3 s); each row's inclination
- *     is the rotation that makes the filtered vector vertical. Before that, a constant bias correction is fitted
- *     (Gauss-Newton, until a round moves it by < 1e-4 rad/s, at most 40 rounds): a bias error e turns frame I by B(t) e
- *     (B the integral of the body->I rotation), so the filtered unit vector drifts by -[c]x B(t) e; least squares over
- *     the rows, each weighted dt / tau against the filtered direction's noise (acc_dir_noise) with the prior e ~ N(0,
- *     bias_sigma_init^2) for what the motion does not observe; a round that leaves the filtered direction's spread
- *     larger is undone and ends the fit. The correction is added to the reported bias; the joined
- *     heading is kept. One stretch per gap. This is the 6D result (the reported std is the join's).
+ *  5. the inclination in hindsight (VQF offline's pipeline, with a fitted bias): the gyro less the joined bias
+ *     is integrated into a frame I (from the joined orientation at the first row), the accelerometer rotated
+ *     into it and low-passed zero-phase (second-order Butterworth forward and backward, tau 3 s); each row's
+ *     inclination is the rotation that makes the filtered vector vertical. Before that, a constant bias
+ *     correction is fitted (Gauss-Newton, until a round moves it by < 1e-4 rad/s, at most 40 rounds): a bias
+ *     error e turns frame I by B(t) e (B the integral of the body->I rotation), so the filtered unit vector
+ *     drifts by -[c]x F[B](t) e (F: the same low-pass); least squares over the rows, each weighted dt / tau
+ *     against the filtered direction's noise (acc_dir_noise) with the prior e ~ N(0, bias_sigma_init^2) for what
+ *     the motion does not observe; a round that leaves the filtered direction's spread larger is undone and ends
+ *     the fit. The correction is added to the reported bias; the joined heading is kept. One stretch per gap.
+ *     This is the 6D result (the reported std is the join's).
  *  6. 9D: the heading from every clean magnetometer sample. The forward pass's heading on the joined inclination
  *     drifts by u . (b - b_hat) (u: the body's up, b_hat: that pass's bias estimate, b: the true bias), so its
  *     correction is d(t) = d0 - U(t) . b + V(t) with U the integral of u and V that of u . b_hat. Field samples
@@ -48,9 +49,9 @@
  * the state flags (initialized, rest, rejections) of both passes; in 9D MAG_USED on every row once the heading
  * comes from the field, MAG_REJECTED on the field samples the heading fit left out.
  *
- * Memory: no heap; the caller gives the outputs (9 doubles and one uint32_t per sample) and a work area of 7
- * doubles per sample in 6D, 15 in 9D (orient_offline_work_size); about 3 * sizeof(orient_batch) of stack. A whole
- * file at once: 132 B per sample in 6D, 196 B in 9D (a 200 Hz hour: 95 / 141 MB).
+ * Memory: no heap; the caller gives the outputs (9 doubles and one uint32_t per sample) and a work area of 16
+ * doubles per sample in 6D, 24 in 9D (orient_offline_work_size); about 3 * sizeof(orient_batch) of stack. A whole
+ * file at once: 204 B per sample in 6D, 268 B in 9D (a 200 Hz hour: 147 / 193 MB).
  * Cost: 5 estimator passes (6D) and up to 41 rounds of the zero-phase stage (integration, filter, fit: each a fraction
  * of an estimator pass); in 9D one more estimator pass (a forward 9D pass, for its hard iron) and the heading fit's
  * passes over the field samples (up to three fits: two to choose the hard iron, one to apply).
@@ -74,8 +75,8 @@ extern "C" {
  * is a sample that is not integrated, reported as BAD_INPUT). settings NULL: orient_ahrs_default_settings. mode:
  * ORIENT_MODE_6D or ORIENT_MODE_9D.
  * Outputs, all required: quat[4n] (w, x, y, z, body->world ENU), bias[3n] (rad/s), std[2n] (inclination, heading,
- * rad), flags[n]. work: orient_offline_work_size(n, mode) bytes, aligned for double (6D: 7 doubles per sample,
- * 9D: 15).
+ * rad), flags[n]. work: orient_offline_work_size(n, mode) bytes, aligned for double (6D: 16 doubles per sample,
+ * 9D: 24).
  * Returns ORIENT_OK, or ORIENT_EINVAL (outputs untouched) for a NULL required array, n == 0, a work area too small,
  * or the gyro mode (which has no reference to smooth towards).
  */
