@@ -150,3 +150,23 @@ def test_broad_attached_phone_hard_iron_in_hindsight(tmp_path):
     off = score(table(replay(path, "9d", "--offline"))[:, 1:5], tr.quat, tr.moving)
     on = score(table(replay(path, "9d"))[:, 1:5], tr.quat, tr.moving)
     assert off.total_deg < 2.0 and off.total_deg < 0.6 * on.total_deg, (off, on)
+
+
+INRIA = REPO.parent / "shared" / "datasets" / "inria"
+
+
+@pytest.mark.skipif(not INRIA.is_dir(), reason=f"Inria data not present at {INRIA} (../shared absent)")
+def test_inria_running_hand_inclination_in_hindsight():
+    """Inria's Jakob_Nexus5_NoDist_RunningHand: arm swing at 120-170 deg/s with a raw phone gyro (z bias about 3.5
+    deg/s). The causal passes learn about 9.6 deg/s there and their join gave 8.05 deg 6D inclination (online
+    4.97); the zero-phase stage's bias fit brings the bias to about 4 deg/s and the inclination to 2.10 deg
+    (bench_families.py --offline; VQF offline 1.55)."""
+    from orient.trace import read_trace
+
+    path = INRIA / "Jakob_Nexus5_NoDist_RunningHand.csv"
+    tr = read_trace(path)
+    rows = table(replay(path, "6d", "--offline"))
+    s = score(rows[:, 1:5], tr.quat, tr.moving)
+    assert s.inclination_deg < 3.0, s
+    bz = np.degrees(np.median(rows[:, 7]))
+    assert 2.5 < bz < 5.5, bz
