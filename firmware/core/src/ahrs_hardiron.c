@@ -11,19 +11,12 @@
 void ahrs_hardiron_init(orient_ahrs *e)
 {
     orient_ahrs_hardiron_state *hi = &e->hi;
-    hi->b = orient_vec3_make(0, 0, 0);
-    for (int i = 0; i < 10; i++) {
-        hi->A[i] = 0;
-    }
-    for (int i = 0; i < 4; i++) {
-        hi->y[i] = 0;
-    }
+    ahrs_hardiron_drop(e); /* no estimate, no normal equations, no reference sample */
     hi->ref_u = orient_vec3_make(0, 0, 0);
     hi->delay = 0;
     hi->ref_p = orient_vec3_make(0, 0, 0);
     hi->ref_g = orient_quat_identity();
     hi->since = 0;
-    hi->have_ref = false;
 }
 
 /*
