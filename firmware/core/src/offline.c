@@ -630,7 +630,7 @@ static void bw2_run(const bw2 *f, double *x, size_t s, size_t e, int dir, const 
 static int zp_frame(size_t s, size_t e, const double *t, const double *gyr, const double *acc, const double *b,
                     const double db[3], dq q, double *zq, double *za)
 {
-    double last[3] = {NAN, NAN, NAN}, sum[3] = {0, 0, 0};
+    double last[3] = {(double)NAN, (double)NAN, (double)NAN}, sum[3] = {0, 0, 0};
     size_t cnt = 0, k, first = e;
     for (k = s; k < e; k++) {
         /* the samples at the estimator's precision, as the passes see them (see mag_row) */
