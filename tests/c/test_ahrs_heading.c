@@ -169,6 +169,18 @@ static double world_heading_err_deg(orient_quat est, orient_quat truth)
     return 2 * atan(fabs((double)d.z / (double)d.w)) / DEG;
 }
 
+/* one 100 Hz sample of the magnet tests: the truth q turned by w over dt (not at i = 0), noisy gyro, accelerometer
+ * and field (plus the magnet's hard iron while it is on) into the estimator */
+static void magnet_step(orient_ahrs *e, orient_quat *q, int i, double dt, orient_vec3 w, int magnet_on,
+                        orient_vec3 hard)
+{
+    if (i > 0) *q = orient_quat_integrate(*q, w, (orient_real)dt);
+    orient_vec3 acc = orient_vec3_add(to_body(*q, G_WORLD), sim_noise3(0.03));
+    orient_vec3 mag = orient_vec3_add(to_body(*q, M_WORLD), sim_noise3(0.3));
+    if (magnet_on) mag = orient_vec3_add(mag, hard);
+    orient_ahrs_update(e, i * dt, orient_vec3_add(w, sim_noise3(0.002)), &acc, &mag);
+}
+
 /* a magnet fixed to the sensor (+25 uT along body z, -10 along x) put on at 30 s while the sensor rests with the
  * heading learned; it turns from 35 s on: the field fails the norm/dip tests and the heading holds on the gyro
  * while the hard iron is learned (quickly: the rest taught the estimate nothing). The first estimates applied are
@@ -187,11 +199,7 @@ static void test_magnet_attached_at_rest(void)
         double t = i * dt, tm = t - 35;
         orient_vec3 w = tm > 0 ? v3(0.8 * sin(0.37 * tm), 0.6 * sin(0.23 * tm + 1), 1.0 * sin(0.11 * tm + 0.5))
                                : v3(0, 0, 0);
-        if (i > 0) q = orient_quat_integrate(q, w, (orient_real)dt);
-        orient_vec3 acc = orient_vec3_add(to_body(q, G_WORLD), sim_noise3(0.03));
-        orient_vec3 mag = orient_vec3_add(to_body(q, M_WORLD), sim_noise3(0.3));
-        if (t >= 30) mag = orient_vec3_add(mag, hard);
-        orient_ahrs_update(&e, t, orient_vec3_add(w, sim_noise3(0.002)), &acc, &mag);
+        magnet_step(&e, &q, i, dt, w, t >= 30, hard);
         if (t >= 30) {
             double err = world_heading_err_deg(orient_ahrs_quat(&e), q);
             if (err > worst) worst = err;
@@ -218,16 +226,12 @@ static void test_magnet_taken_off(void)
     for (int i = 0; i < 14000; i++) { /* 140 s */
         double t = i * dt;
         orient_vec3 w = v3(0.8 * sin(0.37 * t), 0.6 * sin(0.23 * t + 1), 1.0 * sin(0.11 * t + 0.5));
-        if (i > 0) q = orient_quat_integrate(q, w, (orient_real)dt);
-        orient_vec3 acc = orient_vec3_add(to_body(q, G_WORLD), sim_noise3(0.03));
-        orient_vec3 mag = orient_vec3_add(to_body(q, M_WORLD), sim_noise3(0.3));
-        if (t < 80) mag = orient_vec3_add(mag, hard);
-        orient_ahrs_update(&e, t, orient_vec3_add(w, sim_noise3(0.002)), &acc, &mag);
+        magnet_step(&e, &q, i, dt, w, t < 80, hard);
         if (t >= 85) {
             double err = world_heading_err_deg(orient_ahrs_quat(&e), q);
             if (err > worst) worst = err;
         }
-                if (i == 7999) {
+        if (i == 7999) {
             orient_vec3 d = orient_vec3_sub(e.hi.b, hard);
             CHECK_MSG(orient_vec3_norm(d) < ORIENT_R(1.0), "hard iron estimate before it is taken off (%g, %g, %g)",
                       (double)e.hi.b.x, (double)e.hi.b.y, (double)e.hi.b.z);

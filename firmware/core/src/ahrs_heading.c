@@ -348,8 +348,8 @@ void ahrs_heading_update(orient_ahrs *e, orient_vec3 mag, orient_real dt_gyr)
     }
     if (use && field_ok && !first) {
         /* the heading error the accepted innovations show: their squared size beyond the white part of the
-         * measurement noise, averaged over the reference's time (added to the uncertainty output; rejected ones
-         * do not move the heading and are left out), about their mean over that time: a persistent mean is the
+         * measurement noise, averaged over the reference's time (the floor of the measurement variance; rejected
+         * ones do not move the heading and are left out), about their mean over that time: a persistent mean is the
          * heading's own error (a lag, a heading taken from tilt-corrupted fields), which the filter corrects,
          * not noise of the field (counted as noise it would slow the correction: the simulated phones 5.66 ->
          * 5.49 deg, Inria 9.03 -> 8.77) */

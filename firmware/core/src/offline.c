@@ -137,14 +137,8 @@ static dq twist_of(dq d)
 /* The carrier: the forward pass's heading on the joined inclination, q_c = twist_z(q_f (x) q_j^-1) (x) q_j. */
 static dq carrier(const double *qf, const double *qj)
 {
-    dq f = dq_load(qf), j = dq_load(qj), d = dq_mul(f, dq_conj(j));
-    double nn = sqrt(d.w * d.w + d.z * d.z);
-    dq tw = {1.0, 0.0, 0.0, 0.0};
-    if (nn > 1e-12) {
-        tw.w = d.w / nn;
-        tw.z = d.z / nn;
-    }
-    return dq_mul(tw, j);
+    dq j = dq_load(qj);
+    return dq_mul(twist_of(dq_mul(dq_load(qf), dq_conj(j))), j);
 }
 
 /* A field sample at the estimator's precision (orient_real), as every pass sees it: so a caller with doubles
@@ -242,6 +236,21 @@ static int solve4(double A[4][4], double b[4], double x[4])
 #define HF_TUKEY 4.685          /* Tukey biweight cut-off, in robust standard deviations */
 #define HF_MIN_SCALE (0.5 * PI_D / 180.0)
 
+/* The robust spread (median absolute deviation) of the field's norm with the offset hi taken out. */
+static double norm_mad(size_t n, const double *mag, const double hi[3], double *ws)
+{
+    size_t k, m = 0;
+    for (k = 0; k < n; k++) {
+        double p[3];
+        mag_row(mag + 3 * k, hi, p);
+        if (isnan(p[0]) || isnan(p[1]) || isnan(p[2])) continue;
+        ws[m++] = sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
+    }
+    double med = orient_median(ws, m);
+    for (k = 0; k < m; k++) ws[k] = fabs(ws[k] - med);
+    return orient_median(ws, m);
+}
+
 /* A field offset fixed to the body (a magnet on the board: hard iron) in hindsight: the sphere |m - h| = R fitted to
  * every field sample (linear least squares |m|^2 = 2 m . h + c, then Tukey-reweighted on |m - h| - R). Used only
  * where it clearly explains the recording: |h| at least 5 % of R and the robust spread of |m - h| below half that
@@ -287,16 +296,7 @@ static void hard_iron_in_hindsight(size_t n, const double *mag, double *ws, doub
         scale = fmax(1.4826 * orient_median(ws, m), 1e-3 * R);
     }
     /* the spread of |m| without the offset, for the comparison */
-    m = 0;
-    for (k = 0; k < n; k++) {
-        double p[3];
-        mag_row(mag + 3 * k, zero, p);
-        if (isnan(p[0]) || isnan(p[1]) || isnan(p[2])) continue;
-        ws[m++] = sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
-    }
-    double med = orient_median(ws, m);
-    for (k = 0; k < m; k++) ws[k] = fabs(ws[k] - med);
-    double spread0 = 1.4826 * orient_median(ws, m), hn = sqrt(h[0] * h[0] + h[1] * h[1] + h[2] * h[2]);
+    double spread0 = 1.4826 * norm_mad(n, mag, zero, ws), hn = sqrt(h[0] * h[0] + h[1] * h[1] + h[2] * h[2]);
     if (hn >= 0.05 * R && scale < 0.5 * spread0) {
         hi[0] = h[0];
         hi[1] = h[1];
@@ -312,21 +312,6 @@ typedef struct {
 static fit_score heading_segment(size_t n, const double *t, const double *mag, double *quat, double *bias,
                                  double *stdv, uint32_t *flags, const double *wq, const double *wU, const double *wV,
                                  double *ws, double ref_norm, double ref_dip, const double hi[3], int dry);
-
-/* The robust spread (median absolute deviation) of the field's norm with the offset hi taken out. */
-static double norm_mad(size_t n, const double *mag, const double hi[3], double *ws)
-{
-    size_t k, m = 0;
-    for (k = 0; k < n; k++) {
-        double p[3];
-        mag_row(mag + 3 * k, hi, p);
-        if (isnan(p[0]) || isnan(p[1]) || isnan(p[2])) continue;
-        ws[m++] = sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
-    }
-    double med = orient_median(ws, m);
-    for (k = 0; k < m; k++) ws[k] = fabs(ws[k] - med);
-    return orient_median(ws, m);
-}
 
 /* The heading fit with the offset hi: reference norm and dip of the recording, then one fit per stretch between
  * gaps (the rotation lost in a gap turns the carrier's heading by an unknown angle). dry: only score the fit
@@ -381,16 +366,25 @@ static fit_score heading_with(size_t n, const double *t, const double *mag, doub
  * of orientations, which a sphere fit does) where it does not widen the field norm's spread (a magnet attached for
  * part of the recording is learned as an offset that does) and leaves the field's headings about as consistent
  * with the gyro (the fit's robust scale at most 1.25 times, over at least 3/4 as many clean samples); else none. */
-static void heading_in_hindsight(size_t n, const double *t, const double *mag, double *quat, double *bias, double *stdv,
-                                 uint32_t *flags, const double *wq, const double *wU, const double *wV, double *ws,
-                                 const double hi_online[3])
+static void heading_in_hindsight(const orient_ahrs_settings *settings, size_t n, const double *t, const double *gyr,
+                                 const double *acc, const double *mag, double *quat, double *bias, double *stdv,
+                                 uint32_t *flags, const double *wq, const double *wU, const double *wV, double *ws)
 {
     static const double zero[3] = {0.0, 0.0, 0.0};
     if (!mag) return;
     double hi[3] = {0.0, 0.0, 0.0};
     hard_iron_in_hindsight(n, mag, ws, hi);
     int sphere = fabs(hi[0]) + fabs(hi[1]) + fabs(hi[2]) > 0.0;
-    if (!sphere && hi_online && fabs(hi_online[0]) + fabs(hi_online[1]) + fabs(hi_online[2]) > 0.0 &&
+    double hi_online[3] = {0.0, 0.0, 0.0};
+    if (!sphere) { /* the online hard-iron estimate after the whole recording: a forward 9D pass */
+        orient_batch b9;
+        orient_batch_init(&b9, settings, ORIENT_MODE_9D);
+        for (size_t k = 0; k < n; k++) (void)step(&b9, +1, n, k, 0.0, t, gyr, acc, mag);
+        hi_online[0] = (double)b9.ahrs.hi.b.x;
+        hi_online[1] = (double)b9.ahrs.hi.b.y;
+        hi_online[2] = (double)b9.ahrs.hi.b.z;
+    }
+    if (!sphere && fabs(hi_online[0]) + fabs(hi_online[1]) + fabs(hi_online[2]) > 0.0 &&
         norm_mad(n, mag, hi_online, ws) <= norm_mad(n, mag, zero, ws)) {
         fit_score f0 = heading_with(n, t, mag, quat, bias, stdv, flags, wq, wU, wV, ws, zero, 1);
         fit_score f1 = heading_with(n, t, mag, quat, bias, stdv, flags, wq, wU, wV, ws, hi_online, 1);
@@ -623,6 +617,20 @@ static void bw2_run(const bw2 *f, double *x, size_t s, size_t e, int dir, const 
     }
 }
 
+/* Zero-phase low-pass (ZP_TAU, at the rows' mean step) of the rows s..e-1 of x (3 per row), in place: forward from
+ * the steady state of x0, then backward from that of the last row. 0 (x untouched) where the step is not a positive
+ * finite number. */
+static int zp_filtfilt(double *x, size_t s, size_t e, const double *t, const double x0[3])
+{
+    double ts = e - s > 1 ? (t[e - 1] - t[s]) / (double)(e - 1 - s) : 0.01;
+    if (!(ts > 0) || !isfinite(ts)) return 0;
+    bw2 f = bw2_make(ZP_TAU, ts);
+    bw2_run(&f, x, s, e, +1, x0);
+    double x1[3] = {x[3 * (e - 1)], x[3 * (e - 1) + 1], x[3 * (e - 1) + 2]};
+    bw2_run(&f, x, s, e, -1, x1);
+    return 1;
+}
+
 /* Frame I over the rows s..e-1: the gyro less the bias (the joined estimate b plus the constant correction db)
  * integrated from q (zq, 4 per row); the accelerometer rotated into it (za, 3 per row; a row without a sample
  * holds the last one, rows before the first take the first), low-passed zero-phase. 0 when there is no
@@ -671,14 +679,8 @@ static int zp_frame(size_t s, size_t e, const double *t, const double *gyr, cons
     if (cnt == 0) return 0;
     for (k = s; k < first; k++)
         for (size_t j = 0; j < 3; j++) za[3 * k + j] = za[3 * first + j];
-    double ts = e - s > 1 ? (t[e - 1] - t[s]) / (double)(e - 1 - s) : 0.01;
-    if (!(ts > 0) || !isfinite(ts)) return 0;
-    bw2 f = bw2_make(ZP_TAU, ts);
     double x0[3] = {sum[0] / (double)cnt, sum[1] / (double)cnt, sum[2] / (double)cnt};
-    bw2_run(&f, za, s, e, +1, x0);
-    double x1[3] = {za[3 * (e - 1)], za[3 * (e - 1) + 1], za[3 * (e - 1) + 2]};
-    bw2_run(&f, za, s, e, -1, x1);
-    return 1;
+    return zp_filtfilt(za, s, e, t, x0);
 }
 
 /* One Gauss-Newton step of the constant bias correction that keeps the filtered gravity direction in frame I
@@ -719,15 +721,10 @@ static int zp_fit(size_t n, size_t s, size_t e, const double *t, const double *z
                 }
             }
         }
-        double ts = e - s > 1 ? (t[e - 1] - t[s]) / (double)(e - 1 - s) : 0.01;
-        if (!(ts > 0) || !isfinite(ts)) return -1;
-        bw2 f = bw2_make(ZP_TAU, ts);
         for (size_t j = 0; j < 3; j++) {
             double *col = wb + 3 * n * j;
             double x0[3] = {col[3 * s], col[3 * s + 1], col[3 * s + 2]};
-            bw2_run(&f, col, s, e, +1, x0);
-            double x1[3] = {col[3 * (e - 1)], col[3 * (e - 1) + 1], col[3 * (e - 1) + 2]};
-            bw2_run(&f, col, s, e, -1, x1);
+            if (!zp_filtfilt(col, s, e, t, x0)) return -1;
         }
     }
     /* two sweeps: the weighted means of v and J, then the centred normal equations */
@@ -974,13 +971,6 @@ int orient_offline_run(const orient_ahrs_settings *settings, orient_mode mode, s
     }
     /* 5. the inclination in hindsight: zero-phase (see zero_phase) */
     if (acc) zero_phase(settings, n, t, gyr, acc, quat, bias, flags, (double *)work + (nine ? 8 * n : 0));
-    if (nine && mag) {
-        /* the online hard-iron estimate after the whole recording: a forward 9D pass */
-        orient_batch b9;
-        orient_batch_init(&b9, settings, ORIENT_MODE_9D);
-        for (k = 0; k < n; k++) (void)step(&b9, +1, n, k, 0.0, t, gyr, acc, mag);
-        double hi_online[3] = {(double)b9.ahrs.hi.b.x, (double)b9.ahrs.hi.b.y, (double)b9.ahrs.hi.b.z};
-        heading_in_hindsight(n, t, mag, quat, bias, std, flags, wq, wU, wV, ws, hi_online);
-    }
+    if (nine) heading_in_hindsight(settings, n, t, gyr, acc, mag, quat, bias, std, flags, wq, wU, wV, ws);
     return ORIENT_OK;
 }

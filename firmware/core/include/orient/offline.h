@@ -53,8 +53,9 @@
  * doubles per sample in 6D, 24 in 9D (orient_offline_work_size); about 3 * sizeof(orient_batch) of stack. A whole
  * file at once: 204 B per sample in 6D, 268 B in 9D (a 200 Hz hour: 147 / 193 MB).
  * Cost: 5 estimator passes (6D) and up to 41 rounds of the zero-phase stage (integration, filter, fit: each a fraction
- * of an estimator pass); in 9D one more estimator pass (a forward 9D pass, for its hard iron) and the heading fit's
- * passes over the field samples (up to three fits: two to choose the hard iron, one to apply).
+ * of an estimator pass); in 9D, where no sphere fits the field, one more estimator pass (a forward 9D pass, for its
+ * hard iron), and the heading fit's passes over the field samples (up to three fits: two to choose the hard iron,
+ * one to apply).
  * Deterministic: the same input gives the same output, bit for bit.
  */
 #ifndef ORIENT_OFFLINE_H
