@@ -236,16 +236,23 @@ static int solve4(double A[4][4], double b[4], double x[4])
 #define HF_TUKEY 4.685          /* Tukey biweight cut-off, in robust standard deviations */
 #define HF_MIN_SCALE (0.5 * PI_D / 180.0)
 
-/* The robust spread (median absolute deviation) of the field's norm with the offset hi taken out. */
-static double norm_mad(size_t n, const double *mag, const double hi[3], double *ws)
+/* The norms of the field samples with the offset hi taken out, into ws; returns their count. */
+static size_t field_norms(size_t n, const double *mag, const double hi[3], double *ws)
 {
-    size_t k, m = 0;
-    for (k = 0; k < n; k++) {
+    size_t m = 0;
+    for (size_t k = 0; k < n; k++) {
         double p[3];
         mag_row(mag + 3 * k, hi, p);
         if (isnan(p[0]) || isnan(p[1]) || isnan(p[2])) continue;
         ws[m++] = sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
     }
+    return m;
+}
+
+/* The robust spread (median absolute deviation) of the field's norm with the offset hi taken out. */
+static double norm_mad(size_t n, const double *mag, const double hi[3], double *ws)
+{
+    size_t k, m = field_norms(n, mag, hi, ws);
     double med = orient_median(ws, m);
     for (k = 0; k < m; k++) ws[k] = fabs(ws[k] - med);
     return orient_median(ws, m);
@@ -321,14 +328,9 @@ static fit_score heading_with(size_t n, const double *t, const double *mag, doub
                               double *ws, const double hi[3], int dry)
 {
     fit_score tot = {0.0, 0.0};
-    size_t k, m = 0;
+    size_t k;
     /* reference norm and dip: the densest quarter of the recording's values */
-    for (k = 0; k < n; k++) {
-        double p[3];
-        mag_row(mag + 3 * k, hi, p);
-        if (isnan(p[0]) || isnan(p[1]) || isnan(p[2])) continue;
-        ws[m++] = sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
-    }
+    size_t m = field_norms(n, mag, hi, ws);
     if (m < 3) return tot;
     double ref_norm = shorth(ws, m);
     if (!(ref_norm > 0)) return tot;
