@@ -161,6 +161,23 @@ static void test_std_covers_error(void)
     soft_iron_ = 0;
 }
 
+/* a phone's raw gyro: a turn-on bias of 3 deg/s on each axis, ten times the MEMS prior (bias_sigma_init), in motion
+ * from the first sample. The bias loop's covariance settles within seconds whatever the error, so it says nothing
+ * of that; the loop's innovations do, and the reported inclination std takes them in (share of the samples within
+ * 1 sigma: 25 % from the covariance alone, 48 % with the innovations; this wander turns faster than the benchmark
+ * families' motions, on which the inclination is covered on 72-92 %). The heading std holds. */
+static void test_std_covers_large_turn_on_bias(void)
+{
+    static orient_ahrs e;
+    run_result r = run9(40, 1.0, v3(3 * DEG, -3 * DEG, 3 * DEG), M_WORLD, M_WORLD, 1e9, 1e9, 1e9, 1, &e);
+    printf("turn-on bias 3 deg/s: heading %.0f %%, inclination %.0f %% of samples within 1 sigma\n",
+           100 * r.cover_head, 100 * r.cover_incl);
+    CHECK_MSG(r.cover_head >= 0.5 && r.cover_head <= 0.99, "heading within 1 sigma: %.0f %% of samples",
+              100 * r.cover_head);
+    CHECK_MSG(r.cover_incl >= 0.4 && r.cover_incl <= 0.999, "inclination within 1 sigma: %.0f %% of samples",
+              100 * r.cover_incl);
+}
+
 /* heading error (deg) as the benchmarks score it: of e = est (x) truth^-1 in the world frame, 2 atan(|e_z / e_w|)
  * (defined at any attitude, unlike the heading of one body axis) */
 static double world_heading_err_deg(orient_quat est, orient_quat truth)
@@ -283,6 +300,7 @@ int main(void)
     test_disturbance_rejected();
     test_new_field_accepted();
     test_std_covers_error();
+    test_std_covers_large_turn_on_bias();
     test_magnet_attached_at_rest();
     test_magnet_taken_off();
     test_turning_north_followed();

@@ -129,10 +129,20 @@ def test_inria_phone_trial():
     magnetometer on a fraction of the rows."""
     from orient.trace import read_trace
 
+    from orient.evaluate import errors
+
     path = INRIA / "Thibaud_iPhone4S_NoDist_AR.csv"
     tr = read_trace(path)
-    s9 = score(replay(path, "9d")[:, 1:5], tr.quat, tr.moving)
-    s6 = score(replay(path, "6d")[:, 1:5], tr.quat, tr.moving)
+    r9, r6 = replay(path, "9d"), replay(path, "6d")
+    s9 = score(r9[:, 1:5], tr.quat, tr.moving)
+    s6 = score(r6[:, 1:5], tr.quat, tr.moving)
     # bench_families.py --trials shows about 2.8 deg (9D total; VQF 4.1) and 1.3 deg (6D inclination) on this trial
     assert s9.total_deg < 4.5, s9
     assert s6.inclination_deg < 2.0, s6
+    # the reported std covers the error (columns incl_std, heading_std): 62 % of the moving samples for the 6D
+    # inclination and the 9D heading (26 % and 57 % while the inclination std ignored the bias loop's innovations)
+    m = tr.moving.astype(bool) & np.all(np.isfinite(tr.quat), axis=1)
+    cover_i6 = np.mean(errors(r6[m, 1:5], tr.quat[m]).inclination <= r6[m, 8])
+    cover_h9 = np.mean(errors(r9[m, 1:5], tr.quat[m]).heading <= r9[m, 9])
+    assert 0.45 <= cover_i6 <= 0.95, cover_i6
+    assert 0.45 <= cover_h9 <= 0.95, cover_h9

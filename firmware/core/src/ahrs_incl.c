@@ -17,7 +17,6 @@ void ahrs_incl_reset(orient_ahrs *e)
     in->n = 0;
     in->ct = 0;
     in->var = ORIENT_R(1.0);
-    in->dev2 = 0;
 }
 
 /* rotate a so that the filtered gravity points up: shortest rotation v -> (0, 0, 1); dt: the time since the last
