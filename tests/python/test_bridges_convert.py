@@ -86,7 +86,7 @@ def test_mcap_every_row_arrives(log_csv, tmp_path, capsys):
     assert len(imu) == N
     for i, (_, _, m) in enumerate(imu):
         si, sh = c["std_incl"][i], c["std_heading"][i]
-        assert m["orientation_covariance"] == [si * si, 0, 0, 0, si * si, 0, 0, 0, sh * sh]
+        assert m["orientation_covariance"] == [si * si / 2, 0, 0, 0, si * si / 2, 0, 0, 0, sh * sh]
         assert m["header"]["frame_id"] == "imu_link"
         if i % 7:
             assert [m["angular_velocity"][k] for k in "xyz"] == [c["gx"][i], c["gy"][i], c["gz"][i]]
@@ -133,7 +133,7 @@ def test_ros2_bag_reads_back(log_csv, tmp_path):
         assert [m.orientation.w, m.orientation.x, m.orientation.y, m.orientation.z] == \
             [c["qw"][i], c["qx"][i], c["qy"][i], c["qz"][i]]
         si, sh = c["std_incl"][i], c["std_heading"][i]
-        assert np.array_equal(m.orientation_covariance, [si * si, 0, 0, 0, si * si, 0, 0, 0, sh * sh])
+        assert np.array_equal(m.orientation_covariance, [si * si / 2, 0, 0, 0, si * si / 2, 0, 0, 0, sh * sh])
         if i % 7:
             assert [m.angular_velocity.x, m.angular_velocity.y, m.angular_velocity.z] == \
                 [c["gx"][i], c["gy"][i], c["gz"][i]]

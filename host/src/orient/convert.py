@@ -12,8 +12,8 @@ quaternion rotates body vectors into the world, so it is the transform world <- 
 ``imu_link``), the same as ROS's ``orientation`` field of an IMU message whose ``frame_id`` is the body.
 
 Covariances (REP-145 and the comments of sensor_msgs/msg/Imu): the orientation covariance is diagonal in the world
-frame, ``diag(std_incl^2, std_incl^2, std_heading^2)`` (rad^2, about x, y, z): ``std_incl`` is taken as the
-standard deviation of the tilt about each horizontal axis. A row without an orientation (or without a gyro /
+frame, ``diag(std_incl^2 / 2, std_incl^2 / 2, std_heading^2)`` (rad^2, about x, y, z): ``std_incl`` is the RMS of
+the tilt error's magnitude, both horizontal axes together (``orient_ahrs_uncertainty``), so each axis has half. A row without an orientation (or without a gyro /
 accelerometer sample) gets -1 in element 0 of that covariance ("not provided"); a row with an orientation but no
 std columns gets all zeros ("covariance unknown"), as do the angular velocity and linear acceleration, which the
 log does not qualify with a noise figure.
@@ -165,7 +165,8 @@ def orientation_covariance(r: Dict[str, float]) -> List[float]:
         return [-1.0] + [0.0] * 8
     if not _has(r, "std_incl", "std_heading"):
         return [0.0] * 9
-    si2, sh2 = r["std_incl"] ** 2, r["std_heading"] ** 2
+    # std_incl is the RMS of the tilt error's magnitude (both horizontal axes together): half its square per axis
+    si2, sh2 = r["std_incl"] ** 2 / 2, r["std_heading"] ** 2
     return [si2, 0.0, 0.0, 0.0, si2, 0.0, 0.0, 0.0, sh2]
 
 

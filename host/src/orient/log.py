@@ -11,7 +11,7 @@ row. Columns (SI units, radians; empty where the device did not send the value):
     qw,qx,qy,qz     the device's orientation estimate, body->world ENU, scalar first
     roll,pitch,yaw  Euler angles, rad, R = Rz(yaw) Ry(pitch) Rx(roll) (sent, or computed from q)
     bias_gx..gz     estimated gyro bias, rad/s
-    std_incl,std_heading  inclination / heading standard deviation, rad
+    std_incl,std_heading  inclination (RMS of the tilt's magnitude, both axes) / heading standard deviation, rad
     flags,mode      estimator flags (ORIENT_AHRS_* bits) and mode (0 gyro, 1 6d, 2 9d)
     gx..gz ax..az mx..mz  calibrated samples in the body frame (rad/s, m/s^2, uT) from SAMPLE frames
     device_t        the device timestamp as sent, s (equals t in the first segment)

@@ -74,7 +74,9 @@ orient_vec3 orient_ahrs_bias(const orient_ahrs *ahrs);
 /* Estimated gyro correction matrix M (row-major 3x3): the estimator integrates u + M u with u = gyr - bias, so
  * M is minus the sensor's relative scale-factor (diagonal) and cross-axis (off-diagonal) errors, to first order. */
 void orient_ahrs_gyro_correction(const orient_ahrs *ahrs, orient_real m[9]);
-/* Standard deviations (rad) of the inclination and heading errors of the current estimate. */
+/* Standard deviations (rad) of the inclination and heading errors of the current estimate: incl_std is the RMS of
+ * the tilt error's magnitude (both horizontal axes together, each with incl_std^2 / 2), heading_std that of the
+ * rotation error about the vertical. Finite and at most pi. */
 void orient_ahrs_uncertainty(const orient_ahrs *ahrs, orient_real *incl_std, orient_real *heading_std);
 uint32_t orient_ahrs_flags(const orient_ahrs *ahrs);
 
