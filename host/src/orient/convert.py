@@ -15,8 +15,8 @@ Covariances (REP-145 and the comments of sensor_msgs/msg/Imu): the orientation c
 frame, ``diag(std_incl^2 / 2, std_incl^2 / 2, std_heading^2)`` (rad^2, about x, y, z): ``std_incl`` is the RMS of
 the tilt error's magnitude, both horizontal axes together (``orient_ahrs_uncertainty``), so each axis has half.
 A row without an orientation (or without a gyro / accelerometer sample) gets -1 in element 0 of that covariance
-("not provided"); a row with an orientation but no std columns gets all zeros ("covariance unknown"), as do the angular velocity and linear acceleration, which the
-log does not qualify with a noise figure.
+("not provided"); a row with an orientation but no std columns gets all zeros ("covariance unknown"), as do the
+angular velocity and linear acceleration, which the log does not qualify with a noise figure.
 
 Time stamps are the log's ``t`` (the device clock, s; ``orientd --replay`` writes the trace's own time), as
 seconds and nanoseconds; ``host_time`` (the host's receive time, s since the epoch) travels in the estimate message.
