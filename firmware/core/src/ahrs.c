@@ -311,7 +311,12 @@ void orient_ahrs_uncertainty(const orient_ahrs *ahrs, orient_real *incl_std, ori
      * |(1 - H2) / s|^2 / |H2|^2 = tau^2 (4 + W^2 tau^2), so 2 tau^2 (3 + 1 / sqrt(hh)) bias.var (hh floored at
      * 0.01: W tau up to 3). A phone's turn-on bias of several deg/s is far outside the MEMS prior bias_sigma_init
      * and the covariance says nothing of it; the innovations do (std coverage of the 6D inclination error, BROAD
-     * / phones / simulated: 85 / 29 / 60 % -> 92 / 73 / 72 %). The output only: the heading filter weighs the
+     * / phones / simulated: 85 / 29 / 60 % -> 92 / 73 / 72 %). Translation moves the filtered vector too, and the
+     * loop cannot tell that from a drift (its innovation power is then about the stages' squared difference over
+     * 2 tau^2, as for a steady drift), so this reading is the pessimistic one where the body translates without a
+     * bias error: BROAD's translation trials, over-covered. Telling them apart takes the motion's spectrum (a
+     * steady drift moves both stages alike, a translation the first far more): per-sample work the cost target
+     * leaves no room for (the innovations' mean instead of their power: 86 / 46 / 66 %). The output only: the heading filter weighs the
      * field by the covariance form (this form inside: BROAD 9D 1.85 -> 1.63 deg, but phones 8.9 -> 10.0). */
     const orient_real *L = ahrs->bias.lp;
     orient_real hh = (L[0] * L[0] + L[1] * L[1] + L[2] * L[2] + L[3] * L[3] + L[4] * L[4] + L[5] * L[5]) / 2;
