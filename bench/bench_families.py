@@ -6,7 +6,9 @@ Issue 10, benchmark 1 (and 2 with --leave-one-out; issue 13's offline target wit
 the mean 9D total RMSE and the mean 6D inclination RMSE (degrees) of Orient (``orientd --replay TRACE --mode
 9d|6d [--set NAME=VALUE]...``), VQF (defaults), Fusion and Madgwick (``bench_broad.py``'s runners and settings,
 NWU->ENU converted there), the Orient / VQF ratios of those means, the worst single-trial Orient / VQF 9D total
-ratio, and how often Orient's reported std covers its error (a 1-sigma bound should hold on ~68 % of samples).
+ratio, and how often Orient's reported std covers its error (a 1-sigma bound should hold on ~68 % of samples for
+the heading, a scalar; on 1 - exp(-1) = 63 % for the inclination, whose error is the magnitude of a two-axis tilt
+and whose std is that magnitude's RMS).
 
 Scoring is ``orient.evaluate`` (../shared/datasets/README.md: ``e = q_est (x) q_truth^-1``, RMS over the rows
 marked moving with finite truth, no heading alignment), the same for every estimator and family:
@@ -353,8 +355,9 @@ def print_family(fam: str, trials: List[Trial], orient: List[dict], peers: List[
     print(f"  {'9D heading RMSE':<28}" + "".join(f"{m[n][1]:>{w}.3f}" for n in names))
     print(f"  {'6D inclination RMSE':<28}" + "".join(f"{m[n][3]:>{w}.3f}" for n in names))
     cov = np.mean([orient[i]["cover"] for i in idx], axis=0)
-    print(f"  Orient std coverage (share of samples with error <= reported 1 sigma, mean of trials; ~68 % is "
-          f"calibrated): heading 9D {100 * cov[0]:.0f} %, inclination 9D {100 * cov[1]:.0f} %, 6D {100 * cov[2]:.0f} %")
+    print(f"  Orient std coverage (share of samples with error <= reported 1 sigma, mean of trials; calibrated: ~68 % "
+          f"heading, ~63 % inclination): heading 9D {100 * cov[0]:.0f} %, inclination 9D {100 * cov[1]:.0f} %, "
+          f"6D {100 * cov[2]:.0f} %")
     out = {"family": fam, "n": len(idx), "orient9": m["Orient"][0], "orient6": m["Orient"][3]}
     if "VQF" in m:
         r = o[:, 0] / cols["VQF"][:, 0]
