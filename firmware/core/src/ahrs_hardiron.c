@@ -65,23 +65,37 @@ void ahrs_hardiron_update(orient_ahrs *e, orient_vec3 mag)
     orient_real lam = ORIENT_R(1.0) - ahrs_gain(span, s->tau_hi);
     /* unknowns x = (delay, bx, by, bz); row j of the model: dp_j = du_j delay + D_j b */
     const orient_real dpv[3] = {dp.x, dp.y, dp.z}, duv[3] = {du.x, du.y, du.z};
-    orient_real *A = hi->A; /* packed symmetric 4x4, row-major upper triangle: 00 01 02 03 11 12 13 22 23 33 */
-    orient_real *y = hi->y;
+    /* packed symmetric 4x4, row-major upper triangle: 00 01 02 03 11 12 13 22 23 33; summed in locals (the state's
+     * two arrays could alias for the compiler) */
+    orient_real A[10], y[4];
     for (int i = 0; i < 10; i++) {
-        A[i] *= lam;
+        A[i] = hi->A[i] * lam;
     }
     for (int i = 0; i < 4; i++) {
-        y[i] *= lam;
+        y[i] = hi->y[i] * lam;
     }
     for (int j = 0; j < 3; j++) {
-        const orient_real r[4] = {duv[j], d[3 * j], d[3 * j + 1], d[3 * j + 2]};
-        int k = 0;
-        for (int m = 0; m < 4; m++) {
-            for (int n = m; n < 4; n++) {
-                A[k++] += r[m] * r[n];
-            }
-            y[m] += r[m] * dpv[j];
-        }
+        const orient_real r0 = duv[j], r1j = d[3 * j], r2 = d[3 * j + 1], r3 = d[3 * j + 2], pj = dpv[j];
+        A[0] += r0 * r0;
+        A[1] += r0 * r1j;
+        A[2] += r0 * r2;
+        A[3] += r0 * r3;
+        A[4] += r1j * r1j;
+        A[5] += r1j * r2;
+        A[6] += r1j * r3;
+        A[7] += r2 * r2;
+        A[8] += r2 * r3;
+        A[9] += r3 * r3;
+        y[0] += r0 * pj;
+        y[1] += r1j * pj;
+        y[2] += r2 * pj;
+        y[3] += r3 * pj;
+    }
+    for (int i = 0; i < 10; i++) {
+        hi->A[i] = A[i];
+    }
+    for (int i = 0; i < 4; i++) {
+        hi->y[i] = y[i];
     }
     /* Cholesky solve; each b pivot must show enough rotation about every axis (excitation) */
     orient_real L[4][4], z[4];
