@@ -178,6 +178,40 @@ static void test_std_covers_large_turn_on_bias(void)
               100 * r.cover_incl);
 }
 
+/* a phone held roughly level and turned about the vertical (texting), its raw gyro with a vertical bias of 4 deg/s
+ * (and 0.2 / -0.3 deg/s horizontal), from a moving start, field at 25 Hz: the vertical bias is learned from the field
+ * and the heading holds after 20 s (RMS 4.3 deg with the earlier 0.29 deg/s bias prior and the tilt weighed by the
+ * covariance alone, 1.5 now) */
+static void test_level_phone_vertical_bias(void)
+{
+    static orient_ahrs e;
+    orient_ahrs_init(&e, NULL, ORIENT_MODE_9D);
+    const double dt = 0.01;
+    orient_quat q = orient_quat_from_axis_angle(v3(0, 0, 1), (orient_real)0.5);
+    const orient_vec3 gb = v3(0.2 * DEG, -0.3 * DEG, 4 * DEG);
+    sim_rng_ = 777u;
+    double se = 0;
+    long n = 0;
+    for (long i = 0; i < 6000; i++) {
+        double t = (double)i * dt;
+        orient_vec3 w = v3(0.1 * sin(0.9 * t), 0.1 * cos(0.7 * t), 0.8 * sin(0.5 * t) + 0.3 * sin(1.3 * t));
+        if (i > 0) q = orient_quat_integrate(q, w, (orient_real)dt);
+        orient_vec3 acc = orient_vec3_add(to_body(q, G_WORLD), sim_noise3(0.03));
+        orient_vec3 mag = orient_vec3_add(to_body(q, M_WORLD), sim_noise3(0.3));
+        orient_vec3 gm = orient_vec3_add(orient_vec3_add(w, gb), sim_noise3(0.002));
+        orient_ahrs_update(&e, t, gm, &acc, (i % 4) ? NULL : &mag);
+        if (t > 20) {
+            double dh = heading_err_deg(orient_ahrs_quat(&e), q);
+            se += dh * dh;
+            n++;
+        }
+    }
+    double rms = sqrt(se / (double)n);
+    orient_vec3 b = orient_ahrs_bias(&e);
+    CHECK_MSG(rms < 2.5, "level phone, 4 deg/s vertical bias: heading RMS after 20 s %g deg", rms);
+    CHECK_MSG(fabs((double)b.z - 4 * DEG) < 0.3 * DEG, "vertical bias learned %g deg/s (true 4)", (double)b.z / DEG);
+}
+
 /* heading error (deg) as the benchmarks score it: of e = est (x) truth^-1 in the world frame, 2 atan(|e_z / e_w|)
  * (defined at any attitude, unlike the heading of one body axis) */
 static double world_heading_err_deg(orient_quat est, orient_quat truth)
@@ -301,6 +335,7 @@ int main(void)
     test_new_field_accepted();
     test_std_covers_error();
     test_std_covers_large_turn_on_bias();
+    test_level_phone_vertical_bias();
     test_magnet_attached_at_rest();
     test_magnet_taken_off();
     test_turning_north_followed();

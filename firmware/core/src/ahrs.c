@@ -36,7 +36,7 @@ const orient_ahrs_settings orient_ahrs_default_settings = {
     .latency = ORIENT_R(0.0),
     .gyr_max = ORIENT_R(139.6), /* 8000 deg/s: twice the range of a 4000 deg/s part */
     .gyr_noise = ORIENT_R(0.00017), /* 0.01 deg/s/sqrt(Hz) */
-    .bias_sigma_init = ORIENT_R(0.005),     /* 0.29 deg/s */
+    .bias_sigma_init = ORIENT_R(0.0075),    /* 0.43 deg/s */
     .bias_sigma_motion = ORIENT_R(0.0002), /* 0.011 deg/s */
     .scale_clip = ORIENT_R(0.03),
     .cross_clip = ORIENT_R(0.02),
@@ -302,34 +302,13 @@ void orient_ahrs_gyro_correction(const orient_ahrs *ahrs, orient_real m[9])
 void orient_ahrs_uncertainty(const orient_ahrs *ahrs, orient_real *incl_std, orient_real *heading_std)
 {
     const orient_real lim = ORIENT_PI * ORIENT_PI;
-    /* inclination: the filter's variance, with the horizontal bias's share taken from what the in-motion loop's
-     * innovations show where that is more than its covariance. The loop's innovation is the bias error d seen
-     * through the low-passed horizontal rows of R (per axis: bias.var ~ |H2 d_h|^2 / 2); the cascade's tilt error
-     * from it is (1 - H2) / s of the drift, 2 tau at a steady drift (the ramp lag, 8 tau^2 bias.var as ahrs_incl.c
-     * has with the covariance). Where the body turns (at W), the rows' low-pass shrinks the innovation by
-     * |H2(W)| = 1 / (1 + W^2 tau^2) ~ sqrt(hh) (hh: the rows' mean squared norm) and the error by less:
-     * |(1 - H2) / s|^2 / |H2|^2 = tau^2 (4 + W^2 tau^2), so 2 tau^2 (3 + 1 / sqrt(hh)) bias.var (hh floored at
-     * 0.01: W tau up to 3). A phone's turn-on bias of several deg/s is far outside the MEMS prior bias_sigma_init
-     * and the covariance says nothing of it; the innovations do (std coverage of the 6D inclination error, BROAD
-     * / phones / simulated: 85 / 29 / 60 % -> 92 / 73 / 72 %). Translation moves the filtered vector too, and the
-     * loop cannot tell that from a drift (its innovation power is then about the stages' squared difference over
-     * 2 tau^2, as for a steady drift), so this reading is the pessimistic one where the body translates without a
-     * bias error: BROAD's translation trials, over-covered. Telling them apart takes the motion's spectrum (a
-     * steady drift moves both stages alike, a translation the first far more): per-sample work the cost target
-     * leaves no room for (the innovations' mean instead of their power: 86 / 46 / 66 %). The output only: the heading filter weighs the
-     * field by the covariance form (this form inside: BROAD 9D 1.85 -> 1.63 deg, but phones 8.9 -> 10.0). */
-    const orient_real *L = ahrs->bias.lp;
-    orient_real hh = (L[0] * L[0] + L[1] * L[1] + L[2] * L[2] + L[3] * L[3] + L[4] * L[4] + L[5] * L[5]) / 2;
-    hh = hh > ORIENT_R(0.01) ? hh : ORIENT_R(0.01);
-    orient_real tau = ahrs->s.tau_acc, x = ahrs->bias.var - ahrs_bias_var_mean(ahrs);
-    orient_real vx = x > ORIENT_R(0.0) ? 2 * tau * tau * (3 + 1 / orient_sqrt(hh)) * x : ORIENT_R(0.0);
     if (incl_std) {
-        orient_real vi = ahrs->incl.var + vx;
+        orient_real vi = ahrs_incl_var_out(ahrs); /* ahrs_internal.h: with what the bias loop's innovations show */
         *incl_std = orient_sqrt(vi < lim ? vi : lim);
     }
     if (heading_std) {
         /* the filter's variance; in 9D also P_dd predicted to now (the filter predicts at magnetometer samples)
-         * and the inclination error (as reported above) seen through the dip at the last field sample (correlated
+         * and the inclination error (as reported above, at the last field sample) seen through the dip (correlated
          * over the inclination filter's time, so not averaged away by the heading filter): of its two axes only
          * the tilt about the horizontal field's axis turns the field's vertical part into the heading (the other
          * changes the dip seen), tan^2(dip) var_incl / 2 (with all of var_incl, and without the innovations' share:
@@ -342,7 +321,7 @@ void orient_ahrs_uncertainty(const orient_ahrs *ahrs, orient_real *incl_std, ori
         orient_real v = hd->var;
         if (ahrs->mode == ORIENT_MODE_9D && hd->n > 0) {
             orient_real t = hd->since;
-            v += t * (t * hd->pvv - 2 * hd->pdv) + (hd->vt + hd->tan2 * vx) / 2;
+            v += t * (t * hd->pvv - 2 * hd->pdv) + hd->vt / 2;
         }
         *heading_std = orient_sqrt(v < lim ? v : lim);
     }

@@ -97,42 +97,40 @@ void ahrs_hardiron_update(orient_ahrs *e, orient_vec3 mag)
     for (int i = 0; i < 4; i++) {
         hi->y[i] = y[i];
     }
-    /* Cholesky solve; each b pivot must show enough rotation about every axis (excitation) */
-    orient_real L[4][4], z[4];
-    int k = 0;
-    for (int m = 0; m < 4; m++) {
-        for (int n = m; n < 4; n++) {
-            L[n][m] = A[k++];
-        }
+    /* Cholesky solve, written out (L row-major lower triangle: lnm; pivots d0..d3); each b pivot must show enough
+     * rotation about every axis (excitation) */
+    orient_real d0 = A[0];
+    if (!(d0 > ORIENT_EPSILON)) {
+        return;
     }
-    for (int m = 0; m < 4; m++) {
-        for (int q = 0; q < m; q++) {
-            L[m][m] -= L[m][q] * L[m][q];
-        }
-        if (!(L[m][m] > (m == 0 ? ORIENT_EPSILON : AHRS_HI_MIN_INFO))) {
-            return;
-        }
-        L[m][m] = orient_sqrt(L[m][m]);
-        for (int n = m + 1; n < 4; n++) {
-            for (int q = 0; q < m; q++) {
-                L[n][m] -= L[n][q] * L[m][q];
-            }
-            L[n][m] /= L[m][m];
-        }
+    d0 = orient_sqrt(d0);
+    const orient_real l10 = A[1] / d0, l20 = A[2] / d0, l30 = A[3] / d0;
+    orient_real d1 = A[4] - l10 * l10;
+    if (!(d1 > AHRS_HI_MIN_INFO)) {
+        return;
     }
-    for (int m = 0; m < 4; m++) {
-        z[m] = y[m];
-        for (int q = 0; q < m; q++) {
-            z[m] -= L[m][q] * z[q];
-        }
-        z[m] /= L[m][m];
+    d1 = orient_sqrt(d1);
+    const orient_real l21 = (A[5] - l20 * l10) / d1, l31 = (A[6] - l30 * l10) / d1;
+    orient_real d2 = A[7] - l20 * l20 - l21 * l21;
+    if (!(d2 > AHRS_HI_MIN_INFO)) {
+        return;
     }
-    for (int m = 3; m >= 0; m--) {
-        for (int q = m + 1; q < 4; q++) {
-            z[m] -= L[q][m] * z[q];
-        }
-        z[m] /= L[m][m];
+    d2 = orient_sqrt(d2);
+    const orient_real l32 = (A[8] - l30 * l20 - l31 * l21) / d2;
+    orient_real d3 = A[9] - l30 * l30 - l31 * l31 - l32 * l32;
+    if (!(d3 > AHRS_HI_MIN_INFO)) {
+        return;
     }
+    d3 = orient_sqrt(d3);
+    orient_real z[4];
+    z[0] = y[0] / d0; /* L z = y */
+    z[1] = (y[1] - l10 * z[0]) / d1;
+    z[2] = (y[2] - l20 * z[0] - l21 * z[1]) / d2;
+    z[3] = (y[3] - l30 * z[0] - l31 * z[1] - l32 * z[2]) / d3;
+    z[3] = z[3] / d3; /* L^T x = z */
+    z[2] = (z[2] - l32 * z[3]) / d2;
+    z[1] = (z[1] - l21 * z[2] - l31 * z[3]) / d1;
+    z[0] = (z[0] - l10 * z[1] - l20 * z[2] - l30 * z[3]) / d0;
     orient_vec3 bb = orient_vec3_make(z[1], z[2], z[3]);
     orient_real nb = orient_vec3_norm(bb);
     if (nb <= AHRS_HI_MAX) {

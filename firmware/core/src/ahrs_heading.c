@@ -47,7 +47,7 @@ void ahrs_heading_init(orient_ahrs *e)
     hd->e2 = 0;
     hd->em = 0;
     hd->llr = 0;
-    hd->vt = hd->tan2 = 0;
+    hd->vt = 0;
     hd->res = hd->jump = hd->jump_t = hd->ds2 = hd->dist_t = 0;
     hd->sn2 = hd->sd2 = FIELD_SIGMA * FIELD_SIGMA;
     hd->dist = true;
@@ -271,16 +271,14 @@ void ahrs_heading_update(orient_ahrs *e, orient_vec3 mag, orient_real dt_gyr)
     orient_real err_raw = err;
     /* per-sample variance: noise, tilt error coupled through the dip (the filter's inclination variance, or what
      * the dip's scatter implies if that is more) and the floor */
-    orient_real vi = e->incl.var, vd = (hd->sd2 - vm) / cos2;
+    /* (the inclination variance as output: with what the bias loop's innovations show, ahrs_internal.h; with the
+     * covariance's alone the phones' raw gyro biases left tilt errors the filter took as heading) */
+    orient_real vo = ahrs_incl_var_out(e), vi = vo, vd = (hd->sd2 - vm) / cos2;
     vi = vi > vd * ORIENT_R(0.25) ? vi : vd * ORIENT_R(0.25);
     orient_real r1 = s->mag_noise * s->mag_noise / cos2 + tan2 * vi;
     bool first = hd->n <= ORIENT_R(0.0);
     orient_real r1w = r1;
-    /* the tilt error's share of the heading error (uncertainty output): the tilt about the horizontal field's axis
-     * turns the field's vertical part into the heading, the one about the axis across it only changes the dip seen,
-     * so half the (two-axis) inclination variance, through tan(dip) */
-    hd->vt = tan2 * e->incl.var;
-    hd->tan2 = tan2;
+    hd->vt = tan2 * vo; /* the tilt error's share of the heading error (uncertainty output) */
     /* the correlated floor: mag_floor, or where larger the scatter the accepted innovations show beyond the
      * white noise (covariance matching: a field that wanders more than stated is weighted by what it shows) */
     r1 += hd->e2 > s->mag_floor * s->mag_floor ? hd->e2 : s->mag_floor * s->mag_floor;

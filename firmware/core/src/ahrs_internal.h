@@ -182,6 +182,33 @@ static inline orient_real ahrs_bias_var_mean(const orient_ahrs *e)
 {
     return (e->bias.p[0] + e->bias.p[3] + e->bias.p[5]) / 3;
 }
+/* The inclination variance both axes together, as output and as the heading filter weighs the field's tilt share:
+ * the filter's (incl.var) with the horizontal bias's share taken from what the in-motion loop's innovations show
+ * where that is more than its covariance. The loop's innovation is the bias error d seen through the low-passed
+ * horizontal rows of R (per axis: bias.var ~ |H2 d_h|^2 / 2); the cascade's tilt error from it is (1 - H2) / s of the
+ * drift, 2 tau at a steady drift (the ramp lag, 8 tau^2 bias.var, as ahrs_incl.c has with the covariance). Where the
+ * body turns (at W) the rows' low-pass shrinks the innovation by |H2(W)| = 1 / (1 + W^2 tau^2) ~ sqrt(hh) (hh: the
+ * rows' mean squared norm) and the error by less: |(1 - H2) / s|^2 / |H2|^2 = tau^2 (4 + W^2 tau^2), so
+ * 2 tau^2 (3 + 1 / sqrt(hh)) bias.var (hh floored at 0.01: W tau up to 3). The covariance settles at
+ * bias_sigma_motion^2 within seconds whatever the error (VQF's construction), so a phone's turn-on bias of several
+ * deg/s is invisible in it; the innovations show it. Translation moves the filtered vector too, and the loop cannot
+ * tell that from a drift (its innovation power is then about the stages' squared difference over 2 tau^2, as for a
+ * steady drift), so this is the pessimistic reading where the body translates without a bias error (BROAD's
+ * translation trials: over-covered). Telling them apart takes the motion's spectrum (a steady drift moves both
+ * stages alike, a translation the first far more): per-sample work the cost target leaves no room for (the
+ * innovations' mean instead of their power: coverage 86 / 46 / 66 % on BROAD / phones / simulated). */
+static inline orient_real ahrs_incl_var_out(const orient_ahrs *e)
+{
+    orient_real x = e->bias.var - ahrs_bias_var_mean(e);
+    if (!(x > ORIENT_R(0.0))) {
+        return e->incl.var;
+    }
+    const orient_real *L = e->bias.lp;
+    orient_real hh = (L[0] * L[0] + L[1] * L[1] + L[2] * L[2] + L[3] * L[3] + L[4] * L[4] + L[5] * L[5]) / 2;
+    hh = hh > ORIENT_R(0.01) ? hh : ORIENT_R(0.01);
+    orient_real tau = e->s.tau_acc;
+    return e->incl.var + 2 * tau * tau * (3 + 1 / orient_sqrt(hh)) * x;
+}
 void ahrs_bias_rest_begin(orient_ahrs *e);
 void ahrs_bias_rest_tick(orient_ahrs *e, orient_real dt);
 void ahrs_bias_rest_end(orient_ahrs *e);

@@ -125,8 +125,7 @@ typedef struct {
     orient_real e2;            /* rad^2, low-passed squared heading innovation (about em) beyond its white noise */
     orient_real em;            /* rad, low-passed heading innovation (its mean over tau_mag_ref) */
     orient_real llr;           /* log-likelihood ratio (CUSUM): the field without the hard-iron estimate fits better */
-    orient_real vt, tan2;      /* rad^2, the inclination variance seen through the dip at the last field sample; that
-                                * tan^2(dip) (the tilt error's share of heading_std) */
+    orient_real vt;            /* rad^2, the inclination variance seen through the dip at the last field sample */
     orient_real res;           /* rad, the heading innovation left after the last update (what the next should be) */
     orient_real jump, jump_t;  /* rad, s: a step of the heading innovation held out as a disturbance, and since when */
     orient_real ds2;           /* rad^2, learned scatter of the innovation's steps between samples */
