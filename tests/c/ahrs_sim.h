@@ -56,6 +56,15 @@ static inline double heading_err_deg(orient_quat est, orient_quat truth)
     return fabs(heading_err_signed_deg(est, truth));
 }
 
+/* heading error (deg) as the benchmarks score it: of e = est (x) truth^-1 in the world frame, 2 atan(|e_z / e_w|)
+ * (defined at any attitude, unlike the heading of one body axis, which a small tilt error swings where that axis
+ * points nearly up) */
+static inline double world_heading_err_deg(orient_quat est, orient_quat truth)
+{
+    orient_quat d = orient_quat_mul(est, orient_quat_conj(truth));
+    return 2 * atan(fabs((double)d.z / (double)d.w)) / DEG;
+}
+
 /* a smooth rotation about changing axes (rad/s), amplitude scaled by amp */
 static inline orient_vec3 wander_rate(double t, double amp)
 {

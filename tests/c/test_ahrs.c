@@ -8,47 +8,11 @@
 #include <math.h>
 #include <string.h>
 
+#include "ahrs_sim.h"
 #include "check.h"
 #include "orient/ahrs.h"
 #include "orient/quat.h"
 #include "orient/vec3.h"
-
-#define DEG (3.14159265358979 / 180.0)
-static const orient_vec3 G_WORLD = {0, 0, (orient_real)9.81};
-static const orient_vec3 M_WORLD = {0, (orient_real)16.0, (orient_real)-42.0}; /* Berlin-like: north, down */
-
-static orient_vec3 v3(double x, double y, double z)
-{
-    return orient_vec3_make((orient_real)x, (orient_real)y, (orient_real)z);
-}
-
-/* body-frame readings of a world vector for orientation q */
-static orient_vec3 to_body(orient_quat q, orient_vec3 w)
-{
-    return orient_quat_rotate(orient_quat_conj(q), w);
-}
-
-static double angle_deg(orient_quat a, orient_quat b)
-{
-    return (double)orient_quat_angle_between(a, b) / DEG;
-}
-
-/* inclination error: angle between the estimated and true "up" seen in the body */
-static double incl_err_deg(orient_quat est, orient_quat truth)
-{
-    orient_vec3 ue = to_body(est, v3(0, 0, 1)), ut = to_body(truth, v3(0, 0, 1));
-    double c = (double)orient_vec3_dot(ue, ut);
-    return acos(c > 1 ? 1 : c) / DEG;
-}
-
-static double heading_err_deg(orient_quat est, orient_quat truth)
-{
-    orient_vec3 xe = orient_quat_rotate(est, v3(1, 0, 0)), xt = orient_quat_rotate(truth, v3(1, 0, 0));
-    double d = atan2((double)xe.y, (double)xe.x) - atan2((double)xt.y, (double)xt.x);
-    while (d > 3.14159265358979) d -= 2 * 3.14159265358979;
-    while (d < -3.14159265358979) d += 2 * 3.14159265358979;
-    return fabs(d) / DEG;
-}
 
 static void test_constant_rate_exact(void)
 {
@@ -471,8 +435,8 @@ static void test_hard_iron(void)
         orient_vec3 acc = to_body(q, G_WORLD);
         orient_vec3 mag = orient_vec3_add(to_body(q, M_WORLD), hard);
         orient_ahrs_update(&e, t, w, &acc, &mag);
-        if (t > 90) {
-            double err = heading_err_deg(orient_ahrs_quat(&e), q);
+        if (t > 90) { /* (the world-frame heading: the body x axis's swings with tilt where x points nearly up) */
+            double err = world_heading_err_deg(orient_ahrs_quat(&e), q);
             if (err > worst_late) worst_late = err;
         }
     }

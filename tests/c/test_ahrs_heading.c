@@ -212,13 +212,6 @@ static void test_level_phone_vertical_bias(void)
     CHECK_MSG(fabs((double)b.z - 4 * DEG) < 0.3 * DEG, "vertical bias learned %g deg/s (true 4)", (double)b.z / DEG);
 }
 
-/* heading error (deg) as the benchmarks score it: of e = est (x) truth^-1 in the world frame, 2 atan(|e_z / e_w|)
- * (defined at any attitude, unlike the heading of one body axis) */
-static double world_heading_err_deg(orient_quat est, orient_quat truth)
-{
-    orient_quat d = orient_quat_mul(est, orient_quat_conj(truth));
-    return 2 * atan(fabs((double)d.z / (double)d.w)) / DEG;
-}
 
 /* one 100 Hz sample of the magnet tests: the truth q turned by w over dt (not at i = 0), noisy gyro, accelerometer
  * and field (plus the magnet's hard iron while it is on) into the estimator */
