@@ -323,7 +323,11 @@ void ahrs_heading_update(orient_ahrs *e, orient_vec3 mag, orient_real dt_gyr)
                  * more), the step no longer explains it, or it is old: let the gate below judge it */
                 hd->jump = hd->jump_t = 0;
             } else {
-                err = eh;
+                /* the step was taken from one sample's difference (two samples' noise): while it is held, the
+                 * held-out innovations' mean refines it (the step of a field that stays is constant; the heading
+                 * moves little meanwhile) */
+                hd->jump += eh * dt / hd->jump_t;
+                err -= hd->jump;
             }
         }
     }
