@@ -181,7 +181,7 @@ static void test_std_covers_large_turn_on_bias(void)
 /* a phone held roughly level and turned about the vertical (texting), its raw gyro with a vertical bias of 4 deg/s
  * (and 0.2 / -0.3 deg/s horizontal), from a moving start, field at 25 Hz: the vertical bias is learned from the field
  * and the heading holds after 20 s (RMS 4.3 deg with the earlier 0.29 deg/s bias prior and the tilt weighed by the
- * covariance alone, 1.5 now) */
+ * covariance alone, 0.6 now) */
 static void test_level_phone_vertical_bias(void)
 {
     static orient_ahrs e;

@@ -136,11 +136,11 @@ def test_inria_phone_trial():
     r9, r6 = replay(path, "9d"), replay(path, "6d")
     s9 = score(r9[:, 1:5], tr.quat, tr.moving)
     s6 = score(r6[:, 1:5], tr.quat, tr.moving)
-    # bench_families.py --trials shows about 3.0 deg (9D total; VQF 4.1) and 1.3 deg (6D inclination) on this trial
+    # bench_families.py --trials shows about 3.1 deg (9D total; VQF 4.1) and 1.3 deg (6D inclination) on this trial
     assert s9.total_deg < 4.5, s9
     assert s6.inclination_deg < 2.0, s6
     # the reported std covers the error (columns incl_std, heading_std): 63 % of the moving samples for the 6D
-    # inclination, 59 % for the 9D heading (26 % and 57 % while the inclination std ignored the bias loop's innovations)
+    # inclination, 58 % for the 9D heading (26 % and 57 % while the inclination std ignored the bias loop's innovations)
     m = tr.moving.astype(bool) & np.all(np.isfinite(tr.quat), axis=1)
     cover_i6 = np.mean(errors(r6[m, 1:5], tr.quat[m]).inclination <= r6[m, 8])
     cover_h9 = np.mean(errors(r9[m, 1:5], tr.quat[m]).heading <= r9[m, 9])

@@ -36,7 +36,7 @@ const orient_ahrs_settings orient_ahrs_default_settings = {
     .latency = ORIENT_R(0.0),
     .gyr_max = ORIENT_R(139.6), /* 8000 deg/s: twice the range of a 4000 deg/s part */
     .gyr_noise = ORIENT_R(0.00017), /* 0.01 deg/s/sqrt(Hz) */
-    .bias_sigma_init = ORIENT_R(0.0075),    /* 0.43 deg/s */
+    .bias_sigma_init = ORIENT_R(0.01),      /* 0.57 deg/s */
     .bias_sigma_motion = ORIENT_R(0.0002), /* 0.011 deg/s */
     .scale_clip = ORIENT_R(0.03),
     .cross_clip = ORIENT_R(0.02),
@@ -312,7 +312,7 @@ void orient_ahrs_uncertainty(const orient_ahrs *ahrs, orient_real *incl_std, ori
          * over the inclination filter's time, so not averaged away by the heading filter): of its two axes only
          * the tilt about the horizontal field's axis turns the field's vertical part into the heading (the other
          * changes the dip seen), tan^2(dip) var_incl / 2 (with all of var_incl, and without the innovations' share:
-         * heading coverage 91 / 60 / 65 % on BROAD / phones / simulated; 93 / 70 / 71 % with the halving, the
+         * heading coverage 91 / 60 / 65 % on BROAD / phones / simulated; 93 / 73 / 74 % with the halving, the
          * innovations' share and the heading filter's tilt weight). Not the field's correlated floor e2 again: the
          * filter's measurement variance holds it (R = R1 mag_corr_t / dt), so P_dd
          * already has what of it the filter could not average away (adding it once more doubled it: 95 / 79 / 70 %
