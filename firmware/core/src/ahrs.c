@@ -314,10 +314,9 @@ void orient_ahrs_uncertainty(const orient_ahrs *ahrs, orient_real *incl_std, ori
          * changes the dip seen), tan^2(dip) var_incl / 2 (with all of var_incl, and without the innovations' share:
          * heading coverage 91 / 60 / 65 % on BROAD / phones / simulated; 93 / 73 / 74 % with the halving, the
          * innovations' share and the heading filter's tilt weight). Not the field's correlated floor e2 again: the
-         * filter's measurement variance holds it (R = R1 mag_corr_t / dt), so P_dd
-         * already has what of it the filter could not average away (adding it once more doubled it: 95 / 79 / 70 %
-         * before the halving). Without a magnetometer the heading is only relative to the start: what has
-         * accumulated */
+         * filter's measurement variance holds it (R = R1 mag_corr_t / dt), so P_dd already has what of it the
+         * filter could not average away (adding it once more doubled it: 95 / 79 / 70 % before the halving).
+         * Without a magnetometer the heading is only relative to the start: what has accumulated */
         const orient_ahrs_heading_state *hd = &ahrs->head;
         orient_real v = hd->var;
         if (ahrs->mode == ORIENT_MODE_9D && hd->n > 0) {

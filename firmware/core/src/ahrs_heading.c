@@ -269,10 +269,9 @@ void ahrs_heading_update(orient_ahrs *e, orient_vec3 mag, orient_real dt_gyr)
     orient_real m9x = hc * me.x - hs * me.y, m9y = hs * me.x + hc * me.y;
     orient_real err = ahrs_atan2(m9x, m9y); /* the correction that turns the field's horizontal part north */
     orient_real err_raw = err;
-    /* per-sample variance: noise, tilt error coupled through the dip (the filter's inclination variance, or what
-     * the dip's scatter implies if that is more) and the floor */
-    /* (the inclination variance as output: with what the bias loop's innovations show, ahrs_internal.h; with the
-     * covariance's alone the phones' raw gyro biases left tilt errors the filter took as heading) */
+    /* per-sample variance: noise, tilt error coupled through the dip (the inclination variance as output, with what
+     * the bias loop's innovations show, ahrs_internal.h: with the covariance's alone the phones' raw gyro biases
+     * left tilt errors the filter took as heading; or what the dip's scatter implies if that is more) and the floor */
     orient_real vo = ahrs_incl_var_out(e), vi = vo, vd = (hd->sd2 - vm) / cos2;
     vi = vi > vd * ORIENT_R(0.25) ? vi : vd * ORIENT_R(0.25);
     orient_real r1 = s->mag_noise * s->mag_noise / cos2 + tan2 * vi;
